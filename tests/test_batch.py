@@ -12,7 +12,7 @@ from ddmr.errors import ScenarioError
 from ddmr.metrics import METRIC_NAMES, compute_metrics
 from ddmr.scenarios import load_scenario
 from ddmr.sim import simulate
-from ddmr.sim.batch import FAST_ATOL, FAST_RTOL, scenario_for, simulate_batch
+from ddmr.sim.batch import FAST_TOLERANCE, scenario_for, simulate_batch, within_fast_tolerance
 
 # short runs with both disturbances switched on early, so every term acts within 1.5 s
 DISTURBED = ["sim.t_final=1.5", "disturbance.external.t_on_right=0.4",
@@ -123,20 +123,20 @@ def test_diverged_run_is_flagged_like_simulate():
 
 
 def test_fast_mode_within_stated_tolerance(nominal_fixed, variations):
+    """The disturbed thesis runs take the lanes in fast mode: within FAST_TOLERANCE of exact
+    mode per metric (tests/test_lanes.py covers more cases)."""
     exact = simulate_batch(nominal_fixed, variations, workers=2)
     fast = simulate_batch(nominal_fixed, variations, mode="fast", workers=2)
     assert fast.mode == "fast"
+    assert set(FAST_TOLERANCE) == set(METRIC_NAMES)
     np.testing.assert_array_equal(np.isnan(fast.metrics), np.isnan(exact.metrics))
-    ok = ~np.isnan(exact.metrics)
-    # stated tolerance: FAST_RTOL = FAST_ATOL = 0, i.e. the reordering is exact
-    assert FAST_RTOL == 0.0 and FAST_ATOL == 0.0
-    np.testing.assert_allclose(fast.metrics[ok], exact.metrics[ok], rtol=FAST_RTOL,
-                               atol=FAST_ATOL)
-    np.testing.assert_array_equal(fast.metrics, exact.metrics)
-    # with traces, too (the table path serves traced runs as well)
+    assert within_fast_tolerance(fast.metrics, exact.metrics).all()
+    assert not np.array_equal(fast.metrics, exact.metrics)  # the lanes did run
+    # with traces, fast mode takes the exact loop
     fast_traced = simulate_batch(nominal_fixed, variations[:2], mode="fast", traces=1, workers=1)
     exact_traced = simulate_batch(nominal_fixed, variations[:2], traces=1, workers=1)
     np.testing.assert_array_equal(fast_traced.traces["states"], exact_traced.traces["states"])
+    np.testing.assert_array_equal(fast_traced.metrics, exact_traced.metrics)
 
 
 def test_nominal_model_none_equals_plant_and_mismatch_hurts():

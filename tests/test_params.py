@@ -94,6 +94,7 @@ def test_as_array_layout(p):
         "I_w": p.I_w, "m": p.m, "I": p.I, "M11": M[0, 0], "M12": M[0, 1],
         "c": p.coriolis_coefficient, "m_v": p.translational_inertia,
         "I_omega": p.rotational_inertia, "Minv11": Minv[0, 0], "Minv12": Minv[0, 1],
+        "k_c": p.r**3 * p.m_c * p.a / (4.0 * p.D**2),
     }
     assert set(PARAM_INDEX) <= set(expected), set(PARAM_INDEX) - set(expected)
     for name, idx in PARAM_INDEX.items():

@@ -45,7 +45,8 @@ def mp_reaching(s):
 @pytest.fixture
 def pure_python(monkeypatch):
     """``.py_func`` with pure-Python helpers, so numpy flags reach ``np.errstate``."""
-    for name in ("sign", "_tanh_power", "_exponents"):
+    for name in ("sign", "reaching_log_arguments", "reaching_exponents_from",
+                 "reaching_from_powers", "_exponents"):
         monkeypatch.setattr(reaching, name, getattr(reaching, name).py_func)
 
 

@@ -33,9 +33,12 @@ EXTREMES = (0.0, 5e-324, 1e-300, 1e-12, 0.3, 1.0, 1e3, 1e300)
 def pure_python(monkeypatch):
     """Make the ``.py_func`` of the laws call pure-Python helpers all the way down (a compiled
     helper would hide numpy-level floating-point flags from ``np.errstate``)."""
-    for module, names in ((surfaces, ("sign", "logistic", "_weights", "gft_and_derivative")),
-                          (reaching, ("sign", "_tanh_power", "_exponents")),
-                          (inner, ("gft_and_derivative", "reaching_term"))):
+    for module, names in ((surfaces, ("sign", "logistic_from_exp", "logistic", "gft_arguments",
+                                      "_weights_from_parts", "gft_from_parts",
+                                      "gft_and_derivative_from_parts", "gft_and_derivative")),
+                          (reaching, ("sign", "reaching_log_arguments", "reaching_exponents_from",
+                                      "reaching_from_powers", "_exponents")),
+                          (inner, ("gft_and_derivative", "reaching_term", "gftsmc_qr_combine"))):
         for name in names:
             monkeypatch.setattr(module, name, getattr(module, name).py_func)
 

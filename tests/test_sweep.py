@@ -64,7 +64,7 @@ def test_plan_seeds_inputs_and_order(scenario):
 
 
 def test_sweep_rows_reproduce_single_runs(scenario, tmp_path):
-    plan = _plan(scenario)
+    plan = _plan(scenario, mode="exact")
     outcome = run_sweep(plan, tmp_path / "s", workers=1, progress=False)
     table = pq.read_table(tmp_path / "s" / "runs.parquet")
     assert table.column("run_id").to_pylist() == list(range(12))
@@ -85,6 +85,24 @@ def test_sweep_rows_reproduce_single_runs(scenario, tmp_path):
     assert "Worst runs" in text and "initial.x" in text
     assert (tmp_path / "s" / "final_errors.png").stat().st_size > 1000
     assert (tmp_path / "s" / "convergence_time.png").exists() or "no finite values" in text
+
+
+def test_default_fast_sweep_is_within_tolerance_of_exact(scenario, tmp_path):
+    import json
+
+    from ddmr.sim.batch import within_fast_tolerance
+
+    fast_plan = _plan(scenario)
+    assert fast_plan.mode == "fast"
+    run_sweep(fast_plan, tmp_path / "f", workers=1, progress=False, figures=False)
+    run_sweep(_plan(scenario, mode="exact"), tmp_path / "e", workers=1, progress=False,
+              figures=False)
+    fast = pq.read_table(tmp_path / "f" / "runs.parquet").to_pandas()
+    exact = pq.read_table(tmp_path / "e" / "runs.parquet").to_pandas()
+    f = fast[list(METRIC_NAMES)].to_numpy(dtype=float)
+    e = exact[list(METRIC_NAMES)].to_numpy(dtype=float)
+    assert within_fast_tolerance(f, e).all() and not np.array_equal(f, e)
+    assert json.loads((tmp_path / "f" / "sweep.json").read_text())["mode"] == "fast"
 
 
 def test_same_seed_same_table_with_one_and_two_workers(scenario, tmp_path):

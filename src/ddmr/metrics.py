@@ -32,7 +32,7 @@ from ddmr.sim.results import SimResult
 
 __all__ = [
     "METRIC_NAMES", "METRIC_UNITS", "N_METRICS", "TRACKING_METRICS", "SLIDING_METRICS", "N_ACC",
-    "metrics_config", "metrics_init", "metrics_update", "metrics_finalize",
+    "metrics_config", "metrics_init", "metrics_update", "metrics_step", "metrics_finalize",
     "metrics_finalize_into", "tracking_error_sample", "enter_and_stay", "accumulate_trace",
     "finite_time_bound", "spectral_share", "tracking_errors", "metrics_dict",
     "compute_metrics",
@@ -134,6 +134,64 @@ def enter_and_stay(entry, t, inside):
     return entry
 
 
+@njit(cache=True, inline="always")
+def metrics_step(acc, k, t, T, pos_err, head_err, tau_r, tau_l, phi_r_dot, phi_l_dot, s_r, s_l,
+                 guard, cfg):
+    """``metrics_update`` as a pure function: the accumulator as an ``N_ACC``-tuple in, the
+    updated tuple out (the batch kernel's lanes call it on values kept in registers)."""
+    (n, t0, tl, pos, head, ent_pos, ent_head, iae, ise, itae,
+     pk_r, pk_l, pk1_r, pk1_l, sq_r, sq_l, en_r, en_l, tv_r, tv_l, tv1_r, tv1_l,
+     tau_r_prev, tau_l_prev, phd_r, phd_l, sg_r, sg_l, sw_r, sw_l, ent_sr, ent_sl, _,
+     t_prev) = acc
+    w = T if k > 0 else 0.0
+    if k == 0:
+        t0 = t
+        t_prev = t
+    # integrals of the previous sample, held over [t_{k−1}, t_k)
+    iae = iae + w * abs(pos)
+    ise = ise + w * pos * pos
+    itae = itae + w * t_prev * abs(pos)
+    sq_r = sq_r + w * tau_r_prev * tau_r_prev
+    sq_l = sq_l + w * tau_l_prev * tau_l_prev
+    en_r = en_r + w * abs(tau_r_prev * phd_r)
+    en_l = en_l + w * abs(tau_l_prev * phd_l)
+    # total variation (k ≥ 1; the "after first" variant from k ≥ 2)
+    dr = abs(tau_r - tau_r_prev) if k > 0 else 0.0
+    dl = abs(tau_l - tau_l_prev) if k > 0 else 0.0
+    tv_r = tv_r + dr
+    tv_l = tv_l + dl
+    if k > 1:
+        tv1_r = tv1_r + dr
+        tv1_l = tv1_l + dl
+    # peaks
+    pk_r = max(pk_r, abs(tau_r))
+    pk_l = max(pk_l, abs(tau_l))
+    if k > 0:
+        pk1_r = max(pk1_r, abs(tau_r))
+        pk1_l = max(pk1_l, abs(tau_l))
+    # settling (enter-and-stay) timers
+    ent_pos = enter_and_stay(ent_pos, t, pos_err <= cfg[_C_POS_TOL])
+    ent_head = enter_and_stay(ent_head, t, head_err <= cfg[_C_HEAD_TOL])
+    ent_sr = enter_and_stay(ent_sr, t, abs(s_r) < cfg[_C_S_BAND])
+    ent_sl = enter_and_stay(ent_sl, t, abs(s_l) < cfg[_C_S_BAND])
+    # sign changes of s, skipping exact zeros (compared with the last non-zero sign)
+    g_r = sign(s_r)
+    g_l = sign(s_l)
+    if g_r != 0.0:
+        if g_r * sg_r < 0.0:
+            sw_r = sw_r + 1.0
+        sg_r = g_r
+    if g_l != 0.0:
+        if g_l * sg_l < 0.0:
+            sw_l = sw_l + 1.0
+        sg_l = g_l
+    # this sample becomes the previous one
+    return (n + 1.0, t0, t, pos_err, head_err, ent_pos, ent_head, iae, ise, itae,
+            pk_r, pk_l, pk1_r, pk1_l, sq_r, sq_l, en_r, en_l, tv_r, tv_l, tv1_r, tv1_l,
+            tau_r, tau_l, phi_r_dot, phi_l_dot, sg_r, sg_l, sw_r, sw_l, ent_sr, ent_sl, guard,
+            t)
+
+
 @njit(cache=True)
 def metrics_update(acc, k, t, T, pos_err, head_err, tau_r, tau_l, phi_r_dot, phi_l_dot,
                    s_r, s_l, guard, cfg):
@@ -144,60 +202,14 @@ def metrics_update(acc, k, t, T, pos_err, head_err, tau_r, tau_l, phi_r_dot, phi
     guard counter value, ``cfg`` from ``metrics_config``. T [s] is the control period: the
     previous sample's values are integrated over it (left rectangle rule, consistent with ZOH).
     """
-    w = T if k > 0 else 0.0
-    if k == 0:
-        acc[_T0] = t
-        acc[_TPREV] = t
-    # integrals of the previous sample, held over [t_{k−1}, t_k)
-    e_prev = acc[_POS]
-    acc[_IAE] += w * abs(e_prev)
-    acc[_ISE] += w * e_prev * e_prev
-    acc[_ITAE] += w * acc[_TPREV] * abs(e_prev)
-    acc[_SQ_R] += w * acc[_TAU_R] * acc[_TAU_R]
-    acc[_SQ_L] += w * acc[_TAU_L] * acc[_TAU_L]
-    acc[_EN_R] += w * abs(acc[_TAU_R] * acc[_PHD_R])
-    acc[_EN_L] += w * abs(acc[_TAU_L] * acc[_PHD_L])
-    # total variation (k ≥ 1; the "after first" variant from k ≥ 2)
-    dr = abs(tau_r - acc[_TAU_R]) if k > 0 else 0.0
-    dl = abs(tau_l - acc[_TAU_L]) if k > 0 else 0.0
-    acc[_TV_R] += dr
-    acc[_TV_L] += dl
-    if k > 1:
-        acc[_TV1_R] += dr
-        acc[_TV1_L] += dl
-    # peaks
-    acc[_PK_R] = max(acc[_PK_R], abs(tau_r))
-    acc[_PK_L] = max(acc[_PK_L], abs(tau_l))
-    if k > 0:
-        acc[_PK1_R] = max(acc[_PK1_R], abs(tau_r))
-        acc[_PK1_L] = max(acc[_PK1_L], abs(tau_l))
-    # settling (enter-and-stay) timers
-    acc[_ENT_POS] = enter_and_stay(acc[_ENT_POS], t, pos_err <= cfg[_C_POS_TOL])
-    acc[_ENT_HEAD] = enter_and_stay(acc[_ENT_HEAD], t, head_err <= cfg[_C_HEAD_TOL])
-    acc[_ENT_SR] = enter_and_stay(acc[_ENT_SR], t, abs(s_r) < cfg[_C_S_BAND])
-    acc[_ENT_SL] = enter_and_stay(acc[_ENT_SL], t, abs(s_l) < cfg[_C_S_BAND])
-    # sign changes of s, skipping exact zeros (compared with the last non-zero sign)
-    g_r = sign(s_r)
-    g_l = sign(s_l)
-    if g_r != 0.0:
-        if g_r * acc[_SG_R] < 0.0:
-            acc[_SW_R] += 1.0
-        acc[_SG_R] = g_r
-    if g_l != 0.0:
-        if g_l * acc[_SG_L] < 0.0:
-            acc[_SW_L] += 1.0
-        acc[_SG_L] = g_l
-    # this sample becomes the previous one
-    acc[_N] += 1.0
-    acc[_TL] = t
-    acc[_TPREV] = t
-    acc[_POS] = pos_err
-    acc[_HEAD] = head_err
-    acc[_TAU_R] = tau_r
-    acc[_TAU_L] = tau_l
-    acc[_PHD_R] = phi_r_dot
-    acc[_PHD_L] = phi_l_dot
-    acc[_GUARD] = guard
+    new = metrics_step(
+        (acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6], acc[7], acc[8], acc[9],
+         acc[10], acc[11], acc[12], acc[13], acc[14], acc[15], acc[16], acc[17], acc[18],
+         acc[19], acc[20], acc[21], acc[22], acc[23], acc[24], acc[25], acc[26], acc[27],
+         acc[28], acc[29], acc[30], acc[31], acc[32], acc[33]),
+        k, t, T, pos_err, head_err, tau_r, tau_l, phi_r_dot, phi_l_dot, s_r, s_l, guard, cfg)
+    for j in range(N_ACC):
+        acc[j] = new[j]
 
 
 @njit(cache=True)

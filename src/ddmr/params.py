@@ -16,7 +16,7 @@ __all__ = ["RobotParams", "PARAM_INDEX"]
 PARAM_INDEX = {
     "m_c": 0, "m_w": 1, "a": 2, "D": 3, "r": 4, "I_c": 5, "I_m": 6, "I_w": 7,
     "m": 8, "I": 9, "M11": 10, "M12": 11, "c": 12, "m_v": 13, "I_omega": 14,
-    "Minv11": 15, "Minv12": 16,
+    "Minv11": 15, "Minv12": 16, "k_c": 17,
 }
 N_PARAMS = len(PARAM_INDEX)
 
@@ -77,6 +77,12 @@ class RobotParams(BaseModel):
         return self.r**2 * self.m_c * self.a / (2.0 * self.D)
 
     @property
+    def coriolis_rate_coefficient(self) -> float:
+        """k_c = c r / (2D) [kg m^2], so that c θ̇ = k_c (φ̇_r − φ̇_l): the plant's Coriolis term
+        from the wheel speeds with one multiplication (no division in the RK4 stage chain)."""
+        return self.coriolis_coefficient * self.r / (2.0 * self.D)
+
+    @property
     def translational_inertia(self) -> float:
         """m + 2 I_w / r^2 [kg], the effective mass of the body-form v equation."""
         return self.m + 2.0 * self.I_w / self.r**2
@@ -96,6 +102,7 @@ class RobotParams(BaseModel):
             "M11": M[0, 0], "M12": M[0, 1], "c": self.coriolis_coefficient,
             "m_v": self.translational_inertia, "I_omega": self.rotational_inertia,
             "Minv11": M[0, 0] / det, "Minv12": -M[0, 1] / det,
+            "k_c": self.coriolis_rate_coefficient,
         }
         out = np.empty(N_PARAMS)
         for name, idx in PARAM_INDEX.items():

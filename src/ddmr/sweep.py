@@ -44,7 +44,7 @@ __all__ = ["VarySpec", "GridSpec", "SweepPlan", "SweepOutcome", "parse_vary", "p
            "compute_chunk", "run_sweep", "read_runs", "FORMAT_VERSION", "DEFAULT_CHUNK_SIZE"]
 
 FORMAT_VERSION = 1
-DEFAULT_CHUNK_SIZE = 200
+DEFAULT_CHUNK_SIZE = 256  # a multiple of the fast mode's lane group (64 runs)
 _CHUNK_RE = re.compile(r"^chunk-(\d{5,})\.parquet$")
 
 
@@ -127,7 +127,7 @@ class SweepPlan:
     vary: tuple[VarySpec, ...] = ()
     grid: tuple[GridSpec, ...] = ()
     chunk_size: int = DEFAULT_CHUNK_SIZE
-    mode: str = "exact"
+    mode: str = "fast"
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -613,7 +613,7 @@ def _figures(out: Path, df, lines: list[str]) -> list[Path]:
 
 def plan_from_options(scenario: Scenario, *, runs: int | None, seed: int,
                       vary: Iterable[str] = (), grid: Iterable[str] = (),
-                      chunk_size: int = DEFAULT_CHUNK_SIZE, mode: str = "exact",
+                      chunk_size: int = DEFAULT_CHUNK_SIZE, mode: str = "fast",
                       source: str = "") -> SweepPlan:
     """A ``SweepPlan`` from the CLI's option strings (``UserError`` on any mistake)."""
     from ddmr.sim.batch import MODES

@@ -46,10 +46,11 @@ def sweep_command(
         "--scheduler", metavar="ADDRESS",
         help="Dask scheduler (tcp://host:port): run the chunks on that cluster.")] = None,
     chunk_size: Annotated[int, typer.Option(
-        "--chunk-size", help="Runs per chunk file (the unit of resuming).")] = 200,
+        "--chunk-size", help="Runs per chunk file (the unit of resuming).")] = 256,
     mode: Annotated[str, typer.Option(
-        "--mode", help="exact (bit-equal to `ddmr run`) or fast (see docs/performance.md).")
-    ] = "exact",
+        "--mode", help="fast (SIMD lanes, within the stated tolerance of exact; "
+                       "docs/performance.md) or exact (bit-equal to `ddmr run`).")
+    ] = "fast",
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Simulate many variations of SCENARIO; one Parquet row of metrics per run."""

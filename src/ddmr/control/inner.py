@@ -26,7 +26,7 @@ from ddmr.model.dynamics import coriolis_torque, mass_times
 __all__ = ["INNER_GFTSMC_QR", "INNER_PID", "INNER_COMPUTED_TORQUE", "INNER_SMC", "INNER_TSMC",
            "INNER_NTSMC", "INNER_GFT_EXP", "INNER_SUPER_TWISTING", "INNER_BACKSTEPPING",
            "INNER_LAWS", "VARIANT_CORRECTED", "VARIANT_THESIS_LITERAL",
-           "gftsmc_qr_acceleration", "inner_command"]
+           "gftsmc_qr_acceleration", "gftsmc_qr_combine", "computed_torque", "inner_command"]
 
 INNER_GFTSMC_QR = 0
 INNER_PID = 1
@@ -46,13 +46,29 @@ VARIANT_THESIS_LITERAL = 1
 
 
 @njit(cache=True, inline="always")
+def gftsmc_qr_combine(e_dot, acc_d, g, g_prime, guarded, reach, variant):
+    """(u [rad/s²], guard_acted) of the GFTSMC-QR law given G(e), G′(e) and R(s),
+    s = ė + G(e)."""
+    if variant == VARIANT_THESIS_LITERAL:
+        return acc_d + g + reach, False
+    return acc_d + g_prime * e_dot + reach, guarded
+
+
+@njit(cache=True, inline="always")
 def gftsmc_qr_acceleration(e, e_dot, acc_d, sp, rp, floor, variant):
     """(u [rad/s²], s [rad/s], guard_acted) for one wheel under the GFTSMC-QR law."""
     g, g_prime, guarded = gft_and_derivative(e, sp, floor)
     s = e_dot + g
-    if variant == VARIANT_THESIS_LITERAL:
-        return acc_d + g + reaching_term(s, rp), s, False
-    return acc_d + g_prime * e_dot + reaching_term(s, rp), s, guarded
+    u, acted = gftsmc_qr_combine(e_dot, acc_d, g, g_prime, guarded, reaching_term(s, rp), variant)
+    return u, s, acted
+
+
+@njit(cache=True, inline="always")
+def computed_torque(Pn, u_r, u_l, phi_r_dot, phi_l_dot):
+    """τ = M̄u + V̄(θ̇)η [N m] with the controller's model ``Pn``."""
+    mr, ml = mass_times(Pn, u_r, u_l)
+    cr, cl = coriolis_torque(Pn, phi_r_dot, phi_l_dot)
+    return mr + cr, ml + cl
 
 
 @njit(cache=True)
@@ -104,7 +120,5 @@ def inner_command(kind, ip, Pn, e_r, e_l, e_r_dot, e_l_dot, acc_rd, acc_ld,
                                                         Pn[4], Pn[3], ip)
     else:
         return math.nan, math.nan, math.nan, math.nan, 0
-    # computed torque with the controller's model: τ = M̄u + V̄(θ̇)η
-    mr, ml = mass_times(Pn, u_r, u_l)
-    cr, cl = coriolis_torque(Pn, phi_r_dot, phi_l_dot)
-    return mr + cr, ml + cl, s_r, s_l, int(g_r) + int(g_l)
+    tau_r, tau_l = computed_torque(Pn, u_r, u_l, phi_r_dot, phi_l_dot)
+    return tau_r, tau_l, s_r, s_l, int(g_r) + int(g_l)

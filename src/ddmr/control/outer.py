@@ -18,7 +18,8 @@ from ddmr.control.outer_baselines import gftsm_any_law, kanayama_law, smc_outer_
 from ddmr.control.surfaces import gft
 from ddmr.model.kinematics import wrap_angle
 
-__all__ = ["OUTER_THESIS", "OUTER_KANAYAMA", "OUTER_SMC", "OUTER_GFTSM_ANY", "OUTER_LAWS", "posture_error", "posture_error_trig", "thesis_outer_law", "outer_command",
+__all__ = ["OUTER_THESIS", "OUTER_KANAYAMA", "OUTER_SMC", "OUTER_GFTSM_ANY", "OUTER_LAWS", "posture_error", "posture_error_trig",
+           "posture_error_from_trig", "thesis_outer_law", "thesis_outer_combine", "outer_command",
            "thesis_sliding_variables"]
 
 OUTER_THESIS = 0
@@ -40,12 +41,8 @@ def posture_error(x, y, theta, x_d, y_d, theta_d):
 
 
 @njit(cache=True, inline="always")
-def posture_error_trig(x, y, theta, x_d, y_d, theta_d, cos_d, sin_d):
-    """``posture_error`` plus (cos θ_e, sin θ_e), from cos θ_d, sin θ_d of the reference's
-    direction of motion by angle subtraction: the laws need both and this saves two library
-    trigonometric calls per control step."""
-    c = math.cos(theta)
-    s = math.sin(theta)
+def posture_error_from_trig(x, y, theta, c, s, x_d, y_d, theta_d, cos_d, sin_d):
+    """``posture_error_trig`` given c = cos θ and s = sin θ of the robot's heading."""
     dx = x_d - x
     dy = y_d - y
     return (c * dx + s * dy, -s * dx + c * dy, wrap_angle(theta_d - theta),
@@ -53,12 +50,27 @@ def posture_error_trig(x, y, theta, x_d, y_d, theta_d, cos_d, sin_d):
 
 
 @njit(cache=True, inline="always")
+def posture_error_trig(x, y, theta, x_d, y_d, theta_d, cos_d, sin_d):
+    """``posture_error`` plus (cos θ_e, sin θ_e), from cos θ_d, sin θ_d of the reference's
+    direction of motion by angle subtraction: the laws need both and this saves two library
+    trigonometric calls per control step."""
+    return posture_error_from_trig(x, y, theta, math.cos(theta), math.sin(theta), x_d, y_d,
+                                   theta_d, cos_d, sin_d)
+
+
+@njit(cache=True, inline="always")
 def thesis_outer_law(x_e, y_e, theta_e, v_d, omega_d, sp_rot, sp_trans):
     """(v_c [m/s], ω_c [rad/s], G_trans(z), G_rot(θ_e)) of eq 4.18."""
-    z = x_e - y_e
-    g_trans = gft(z, sp_trans)
+    g_trans = gft(x_e - y_e, sp_trans)
     g_rot = gft(theta_e, sp_rot)
-    return v_d + omega_d * (x_e + y_e) + g_trans, omega_d + g_rot, g_trans, g_rot
+    v_c, omega_c = thesis_outer_combine(x_e, y_e, v_d, omega_d, g_trans, g_rot)
+    return v_c, omega_c, g_trans, g_rot
+
+
+@njit(cache=True, inline="always")
+def thesis_outer_combine(x_e, y_e, v_d, omega_d, g_trans, g_rot):
+    """(v_c, ω_c) of eq 4.18 given the surface values G_trans(x_e − y_e) and G_rot(θ_e)."""
+    return v_d + omega_d * (x_e + y_e) + g_trans, omega_d + g_rot
 
 
 @njit(cache=True, inline="always")

@@ -18,7 +18,8 @@ from numba import njit
 
 from ddmr.control.surfaces import sign
 
-__all__ = ["REACHING_FIELDS", "reaching_exponents", "reaching_term", "reaching_vector"]
+__all__ = ["REACHING_FIELDS", "reaching_exponents", "reaching_term", "reaching_vector",
+           "reaching_log_arguments", "reaching_exponents_from", "reaching_from_powers"]
 
 REACHING_FIELDS = ("k1", "k2", "f0", "f1", "f2", "rho", "lam", "rho_max", "sigma")
 
@@ -29,26 +30,57 @@ def reaching_vector(k1: float, k2: float, f0: float, f1: float, f2: float, rho: 
     return np.array([k1, k2, f0, f1, f2, rho, lam, rho_max, sigma], dtype=np.float64)
 
 
+# The law is split where it calls transcendental functions, so that the batch kernel can evaluate
+# those for many lanes at once and then call the same arithmetic (``reaching_term`` composes them):
+#   log u  ->  log_p = ρ log u, λu²  ->  exp(log_p)  ->  tanh of both  ->  g₁, g₂
+#   ->  exp(g₁ log u), exp(g₂ log u)  ->  R(s).
+TANH_POWER_HIGH = 3.0  # u^ρ > e³: tanh(u^ρ) = 1 to float64 precision (tanh 20 = 1 − 8e-18)
+TANH_POWER_LOW = -60.0  # u^ρ < e^{−60}: a term far below the rounding of g₁
+TANH_LAMBDA_LIMIT = 1e150  # λs² would overflow for |s| ≳ 1e153; tanh(λs²) is 1.0 long before
+
+
 @njit(cache=True, inline="always")
-def _tanh_power(log_u, rho):
-    """tanh(u^ρ) from log u, without overflow: u^ρ > e³ gives tanh = 1 to float64 precision
-    (tanh 20 = 1 − 8e-18), and u^ρ < e^{−60} gives a term far below the rounding of g₁."""
-    log_p = rho * log_u
-    if log_p > 3.0:
-        return 1.0
-    if log_p < -60.0:
+def reaching_log_arguments(u, log_u, rp):
+    """(log_p, λu²) with log_p = ρ log u [the log of u^ρ], u = |s| > 0 (λu² is +inf, not an
+    overflow, beyond ``TANH_LAMBDA_LIMIT``, where its tanh is 1)."""
+    return rp[5] * log_u, (rp[6] * u * u if u < TANH_LAMBDA_LIMIT else math.inf)
+
+
+@njit(cache=True, inline="always")
+def reaching_exponents_from(u, log_p, tanh_power, tanh_lam, rp):
+    """(g₁, g₂) given tanh(exp(log_p)) and tanh(λu²); the saturated regimes of both tanh terms
+    are decided here, so the caller may pass anything there (the batch kernel passes values of
+    clamped arguments)."""
+    f0, f1, f2 = rp[2], rp[3], rp[4]
+    if log_p > TANH_POWER_HIGH:
+        t_p = 1.0
+    elif log_p < TANH_POWER_LOW:
+        t_p = 0.0
+    else:
+        t_p = tanh_power
+    t_l = tanh_lam if u < TANH_LAMBDA_LIMIT else 1.0
+    g1 = f0 + f1 * t_p - f2 * t_l
+    g2 = (f0 + f1 - f2) if u >= 1.0 else 1.0
+    return g1, g2
+
+
+@njit(cache=True, inline="always")
+def reaching_from_powers(s, u, g2, power1, power2, rp):
+    """R(s) given power1 = u^{g₁} = exp(g₁ log u) and power2 = exp(g₂ log u) (u itself is used
+    when g₂ = 1); R(0) = 0."""
+    if u == 0.0:
         return 0.0
-    return math.tanh(math.exp(log_p))
+    p2 = u if g2 == 1.0 else power2
+    return (rp[0] * power1 + rp[1] * p2 + rp[7] + rp[8]) * sign(s)
 
 
 @njit(cache=True, inline="always")
 def _exponents(u, log_u, rp):
-    f0, f1, f2, rho, lam = rp[2], rp[3], rp[4], rp[5], rp[6]
-    # λs² would overflow for |s| ≳ 1e153; tanh(λs²) is 1.0 in float64 long before that
-    tanh_lam = math.tanh(lam * u * u) if u < 1e150 else 1.0
-    g1 = f0 + f1 * _tanh_power(log_u, rho) - f2 * tanh_lam
-    g2 = (f0 + f1 - f2) if u >= 1.0 else 1.0
-    return g1, g2
+    log_p, lam_u2 = reaching_log_arguments(u, log_u, rp)
+    in_range = not (log_p > TANH_POWER_HIGH or log_p < TANH_POWER_LOW)  # NaN stays NaN
+    tanh_power = math.tanh(math.exp(log_p)) if in_range else 0.0
+    tanh_lam = math.tanh(lam_u2) if u < TANH_LAMBDA_LIMIT else 1.0
+    return reaching_exponents_from(u, log_p, tanh_power, tanh_lam, rp)
 
 
 @njit(cache=True, inline="always")
@@ -69,4 +101,4 @@ def reaching_term(s, rp):
     log_u = math.log(u)
     g1, g2 = _exponents(u, log_u, rp)
     power2 = u if g2 == 1.0 else math.exp(g2 * log_u)
-    return (rp[0] * math.exp(g1 * log_u) + rp[1] * power2 + rp[7] + rp[8]) * sign(s)
+    return reaching_from_powers(s, u, g2, math.exp(g1 * log_u), power2, rp)

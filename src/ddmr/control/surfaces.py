@@ -17,8 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["SURFACE_FIELDS", "logistic", "sign", "gft", "gft_derivative", "gft_and_derivative",
-           "surface_vector"]
+__all__ = ["SURFACE_FIELDS", "logistic", "logistic_from_exp", "sign", "gft", "gft_derivative",
+           "gft_and_derivative", "gft_arguments", "gft_from_parts",
+           "gft_and_derivative_from_parts", "surface_vector"]
 
 SURFACE_FIELDS = ("alpha", "beta", "eta1", "eta2", "epsilon", "delta")
 
@@ -40,28 +41,63 @@ def sign(x):
 
 
 @njit(cache=True, inline="always")
-def logistic(z):
-    """σ(z) = 1/(1 + e^{−z}) without overflow for any finite z."""
+def logistic_from_exp(z, e):
+    """σ(z) given e = exp(−|z|): 1/(1 + e) for z ≥ 0, e/(1 + e) otherwise (no overflow)."""
     if z >= 0.0:
-        return 1.0 / (1.0 + math.exp(-z))
-    ez = math.exp(z)
-    return ez / (1.0 + ez)
+        return 1.0 / (1.0 + e)
+    return e / (1.0 + e)
 
 
 @njit(cache=True, inline="always")
-def _weights(u, sp):
-    """Gain weights A(u) = 2α σ(η₁(u−ε)) and B(u) = 2β σ(−η₂(u−ε)) at u = |x|."""
-    a_w = 2.0 * sp[0] * logistic(sp[2] * (u - sp[4]))
-    b_w = 2.0 * sp[1] * logistic(-sp[3] * (u - sp[4]))
-    return a_w, b_w
+def logistic(z):
+    """σ(z) = 1/(1 + e^{−z}) without overflow for any finite z."""
+    return logistic_from_exp(z, math.exp(-abs(z)))
+
+
+@njit(cache=True, inline="always")
+def gft_arguments(x, sp):
+    """(u, z₁, z₂) = (|x|, η₁(u − ε), −η₂(u − ε)): what G's transcendental parts need.
+
+    G and G′ at x then follow from e₁ = exp(−|z₁|), e₂ = exp(−|z₂|) and u^δ (``gft_from_parts``,
+    ``gft_and_derivative_from_parts``); the batch kernel evaluates those for many x at once."""
+    u = abs(x)
+    w = u - sp[4]
+    return u, sp[2] * w, -sp[3] * w
+
+
+@njit(cache=True, inline="always")
+def _weights_from_parts(z1, e1, z2, e2, sp):
+    """Gain weights A(u) = 2α σ(z₁) and B(u) = 2β σ(z₂)."""
+    return 2.0 * sp[0] * logistic_from_exp(z1, e1), 2.0 * sp[1] * logistic_from_exp(z2, e2)
+
+
+@njit(cache=True, inline="always")
+def gft_from_parts(x, z1, e1, z2, e2, u_delta, sp):
+    """G(x) from its parts (``gft_arguments``)."""
+    a_w, b_w = _weights_from_parts(z1, e1, z2, e2, sp)
+    return a_w * x + b_w * u_delta * sign(x)
+
+
+@njit(cache=True, inline="always")
+def gft_and_derivative_from_parts(x, u, z1, e1, z2, e2, u_delta, sp, floor, guard_power):
+    """(G(x), G′(x), guard_acted) from the parts of ``gft_arguments``; ``guard_power`` is
+    δ·floor^{δ−1}, used (only) when |x| < floor."""
+    alpha, beta, eta1, eta2, delta = sp[0], sp[1], sp[2], sp[3], sp[5]
+    a_w, b_w = _weights_from_parts(z1, e1, z2, e2, sp)
+    value = a_w * x + b_w * u_delta * sign(x)
+    da = eta1 * a_w * (1.0 - a_w / (2.0 * alpha))
+    db = -eta2 * b_w * (1.0 - b_w / (2.0 * beta))
+    guarded = u < floor
+    power_term = guard_power if guarded else delta * u_delta / u
+    derivative = a_w + da * u + db * u_delta + b_w * power_term
+    return value, derivative, guarded
 
 
 @njit(cache=True, inline="always")
 def gft(x, sp):
     """G(x) of eq 2.34 for surface vector ``sp`` (odd in x, G(0) = 0)."""
-    u = abs(x)
-    a_w, b_w = _weights(u, sp)
-    return a_w * x + b_w * (u ** sp[5]) * sign(x)
+    u, z1, z2 = gft_arguments(x, sp)
+    return gft_from_parts(x, z1, math.exp(-abs(z1)), z2, math.exp(-abs(z2)), u ** sp[5], sp)
 
 
 @njit(cache=True, inline="always")
@@ -71,20 +107,11 @@ def gft_and_derivative(x, sp, floor):
     G′(x) = A + A′(u) u + B′(u) u^δ + B δ u^{δ−1},  u = |x|, with
     A′ = η₁ A (1 − A/2α) and B′ = −η₂ B (1 − B/2β). G′ is even in x.
     """
-    u = abs(x)
-    alpha, beta, eta1, eta2, delta = sp[0], sp[1], sp[2], sp[3], sp[5]
-    a_w, b_w = _weights(u, sp)
-    u_delta = u ** delta
-    value = a_w * x + b_w * u_delta * sign(x)
-    da = eta1 * a_w * (1.0 - a_w / (2.0 * alpha))
-    db = -eta2 * b_w * (1.0 - b_w / (2.0 * beta))
-    guarded = u < floor
-    if guarded:
-        power_term = delta * floor ** (delta - 1.0)
-    else:
-        power_term = delta * u_delta / u
-    derivative = a_w + da * u + db * u_delta + b_w * power_term
-    return value, derivative, guarded
+    u, z1, z2 = gft_arguments(x, sp)
+    delta = sp[5]
+    guard_power = delta * floor ** (delta - 1.0) if u < floor else 0.0
+    return gft_and_derivative_from_parts(x, u, z1, math.exp(-abs(z1)), z2, math.exp(-abs(z2)),
+                                         u ** delta, sp, floor, guard_power)
 
 
 @njit(cache=True, inline="always")

@@ -19,7 +19,8 @@ from numba import njit
 __all__ = [
     "STATE_NAMES", "STATE_UNITS", "N_STATE",
     "wheel_acceleration", "body_acceleration", "state_derivative", "kinetic_energy",
-    "coriolis_torque", "mass_times", "state_rates", "sincos_shift",
+    "coriolis_torque", "mass_times", "state_rates", "sincos_shift", "sincos_shift_series",
+    "SERIES_SHIFT_LIMIT",
 ]
 
 STATE_NAMES = ("x", "y", "theta", "phi_r", "phi_l", "phi_r_dot", "phi_l_dot")
@@ -29,7 +30,7 @@ N_STATE = 7
 # Indices into the parameter vector (duplicated from params.PARAM_INDEX as literals so that the
 # compiled code sees constants; tests check they agree).
 _M_C, _A, _D, _R, _I_W, _M, _I, _M11, _M12, _C, _M_V, _I_OM = 0, 2, 3, 4, 7, 8, 9, 10, 11, 12, 13, 14
-_MINV11, _MINV12 = 15, 16
+_MINV11, _MINV12, _K_C = 15, 16, 17
 
 
 @njit(cache=True, inline="always")
@@ -48,10 +49,14 @@ def mass_times(P, u_r, u_l):
 
 @njit(cache=True, inline="always")
 def wheel_acceleration(P, phi_r_dot, phi_l_dot, tau_r, tau_l):
-    """η̇ = M̄⁻¹(τ − V̄η) [rad/s²] (wheel form)."""
-    cr, cl = coriolis_torque(P, phi_r_dot, phi_l_dot)
-    br = tau_r - cr
-    bl = tau_l - cl
+    """η̇ = M̄⁻¹(τ − V̄η) [rad/s²] (wheel form).
+
+    V̄η = (c θ̇ φ̇_l, −c θ̇ φ̇_r) with c θ̇ = k_c (φ̇_r − φ̇_l): the same torque as
+    ``coriolis_torque`` without its division, which sat on the critical path of every RK4 stage.
+    """
+    ct = P[_K_C] * (phi_r_dot - phi_l_dot)
+    br = tau_r - ct * phi_l_dot
+    bl = tau_l + ct * phi_r_dot
     return P[_MINV11] * br + P[_MINV12] * bl, P[_MINV12] * br + P[_MINV11] * bl
 
 
@@ -92,20 +97,33 @@ def state_derivative(P, X, tau_r, tau_l, rho_r, rho_l, out):
     out[6] = acc_l
 
 
+SERIES_SHIFT_LIMIT = 0.01  # [rad] largest |d| for which ``sincos_shift`` uses its series
+# reciprocals of the series' integer divisors: a multiplication costs a fraction of a division,
+# and the rounding of 1/n changes each term by at most an ulp
+_INV2, _INV6, _INV12, _INV20 = 1.0 / 2.0, 1.0 / 6.0, 1.0 / 12.0, 1.0 / 20.0
+_INV30, _INV42, _INV56, _INV72 = 1.0 / 30.0, 1.0 / 42.0, 1.0 / 56.0, 1.0 / 72.0
+
+
+@njit(cache=True, inline="always")
+def sincos_shift_series(cos_a, sin_a, d):
+    """(cos(a + d), sin(a + d)) by angle addition with cos d, sin d from their Taylor series to
+    d⁸ / d⁹: truncation below 1e-22 for |d| ≤ ``SERIES_SHIFT_LIMIT``, i.e. exact in float64 up
+    to rounding there (and wrong far beyond it)."""
+    d2 = d * d
+    sin_d = d * (1.0 - d2 * _INV6 * (1.0 - d2 * _INV20 * (1.0 - d2 * _INV42
+                                                          * (1.0 - d2 * _INV72))))
+    cos_d = 1.0 - d2 * _INV2 * (1.0 - d2 * _INV12 * (1.0 - d2 * _INV30 * (1.0 - d2 * _INV56)))
+    return cos_a * cos_d - sin_a * sin_d, sin_a * cos_d + cos_a * sin_d
+
+
 @njit(cache=True, inline="always")
 def sincos_shift(cos_a, sin_a, d):
-    """(cos(a + d), sin(a + d)) from cos a, sin a by angle addition.
-
-    For |d| ≤ 0.01 rad, cos d and sin d come from their Taylor series to d⁸ / d⁹ (truncation below
-    1e-22, i.e. exact in float64 up to rounding); larger steps call the library functions.
-    """
-    if abs(d) <= 0.01:
-        d2 = d * d
-        sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
-        cos_d = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
-    else:
-        sin_d = math.sin(d)
-        cos_d = math.cos(d)
+    """(cos(a + d), sin(a + d)) from cos a, sin a by angle addition: the series of
+    ``sincos_shift_series`` for |d| ≤ ``SERIES_SHIFT_LIMIT``, the library functions beyond."""
+    if abs(d) <= SERIES_SHIFT_LIMIT:
+        return sincos_shift_series(cos_a, sin_a, d)
+    sin_d = math.sin(d)
+    cos_d = math.cos(d)
     return cos_a * cos_d - sin_a * sin_d, sin_a * cos_d + cos_a * sin_d
 
 

@@ -19,15 +19,19 @@ Modes
     ``external_torque``) in the same order, without fast-math. Results equal separate
     ``simulate`` + ``compute_metrics`` calls bit for bit (``tests/test_batch.py``).
 ``"fast"``
-    The same functions and the same per-run loop, with the terms that depend on time only (the
-    matched uncertainty ρ(t) = A sin(f t) at the three stage times of every RK4 substep) computed
-    once per block of runs, by the same libm calls on the same arguments, instead of once per run.
-    Blocks whose runs do not share ρ(t) (or share a zero ρ) take the exact loop. The stated
-    tolerance against exact mode is ``FAST_RTOL = FAST_ATOL = 0``: the reordering is exact, and
-    ``tests/test_batch.py`` checks bit equality. No fast-math is used: the sliding-mode loop
-    amplifies last-bit differences (sign(s) switches at other samples), so a fast-math variant
-    would differ from exact mode in the 3rd-4th significant digit of chattering metrics and in
-    integer counts (switchings, guard actions); see ``docs/performance.md``.
+    Runs of the thesis cascade (outer ``thesis-gftsm``, inner ``gftsmc-qr``) that share the time
+    axis, the reference and the matched uncertainty are advanced together as SIMD lanes by
+    ``ddmr.sim.lanes`` (structure-of-arrays, time-only terms once per step for all lanes,
+    transcendental functions from libmvec). Its metrics agree with exact mode within
+    ``FAST_TOLERANCE`` (per metric: relative, absolute; ``within_fast_tolerance``): the sliding
+    loop amplifies last-bit differences up to its chattering level, so counts and chattering
+    measures get 1 %, integrals and final errors 0.1 %, peaks 1e-6, for every run that tracks
+    (exact final position error below ``FAST_TRACKING_LIMIT``; a run that loses the reference is
+    lost in both modes, with metrics of the same size but not within the table). ``tests/test_lanes.py``
+    checks that, and that a run's fast-mode numbers do not depend on the other runs of the
+    batch or on the thread count. Every other run, and every run when
+    ``traces`` are asked for, takes the exact loop (with ρ(t) computed once per block, which is
+    exact).
 
 Memory: inputs are built and simulated in blocks of ``block`` runs, so the peak memory of a
 metrics-only batch is a block's inputs plus ``len(METRIC_NAMES)`` floats per run.
@@ -53,17 +57,21 @@ from ddmr.metrics import (METRIC_NAMES, SLIDING_METRICS, TRACKING_METRICS, metri
 from ddmr.model.dynamics import N_STATE
 from ddmr.scenarios.loader import deep_copy, describe_validation_error, set_dotted
 from ddmr.scenarios.schema import Scenario
+from ddmr.control.cascade import CASCADE
+from ddmr.control.inner import INNER_GFTSMC_QR
+from ddmr.control.outer import OUTER_THESIS
+from ddmr.sim import lanes
 from ddmr.sim.engine import advance_period, external_torque, first_bad_signal, matched_term
 from ddmr.sim.setup import KernelInputs, build_inputs
 
-__all__ = ["BatchResult", "simulate_batch", "scenario_for", "MODES", "FAST_RTOL", "FAST_ATOL",
-           "TRACE_SIGNALS"]
+__all__ = ["BatchResult", "simulate_batch", "scenario_for", "MODES", "FAST_TOLERANCE",
+           "FAST_TRACKING_LIMIT", "within_fast_tolerance", "TRACE_SIGNALS"]
 
 MODES = ("exact", "fast")
-FAST_RTOL = 0.0  # fast mode's stated tolerance against exact mode (it is bit-exact)
-FAST_ATOL = 0.0
+FAST_TOLERANCE = lanes.FAST_TOLERANCE  # metric -> (rtol, atol) of fast mode against exact mode
+FAST_TRACKING_LIMIT = lanes.FAST_TRACKING_LIMIT  # [m] FAST_TOLERANCE is stated for runs that track
 TRACE_SIGNALS = ("states", "tau", "tau_ext", "reports")
-_DEFAULT_BLOCK = 128
+_DEFAULT_BLOCK = {"exact": 128, "fast": 4 * lanes.LANES}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -363,6 +371,15 @@ def _pad_rows(arrays: list[np.ndarray], width_axis: int = 0) -> tuple[np.ndarray
     return lengths, width
 
 
+def _signal_indices(inputs: list[KernelInputs]) -> np.ndarray:
+    """Report indices of ``_SIGNALS_FOR_METRICS`` per run (−1 where not reported)."""
+    sig_idx = np.array([[k.report_names.index(s) if s in k.report_names else -1
+                         for s in _SIGNALS_FOR_METRICS] for k in inputs], dtype=np.int64)
+    # tracking errors need all three of x_d, y_d, θ_d
+    sig_idx[(sig_idx[:, :3] < 0).any(axis=1), :3] = -1
+    return sig_idx
+
+
 def _stack(inputs: list[KernelInputs]) -> _Stack:
     n = len(inputs)
 
@@ -392,10 +409,7 @@ def _stack(inputs: list[KernelInputs]) -> _Stack:
         ext_samples[i, :, :e.shape[1]] = e
     op, n_op = ragged1("op")
     ip, n_ip = ragged1("ip")
-    sig_idx = np.array([[k.report_names.index(s) if s in k.report_names else -1
-                         for s in _SIGNALS_FOR_METRICS] for k in inputs], dtype=np.int64)
-    # tracking errors need all three of x_d, y_d, θ_d
-    sig_idx[(sig_idx[:, :3] < 0).any(axis=1), :3] = -1
+    sig_idx = _signal_indices(inputs)
     return _Stack(
         P=mat("P"), Pn=mat("Pn"), X0=mat("X0"), T=vec("T"), substeps=vec("substeps", np.int64),
         n_steps=vec("n_steps", np.int64), ctrl_kind=vec("ctrl_kind", np.int64),
@@ -430,7 +444,7 @@ def _resolve_workers(workers: int | None) -> int:
 
 def simulate_batch(scenario: Scenario, variations: Sequence[Mapping[str, Any]] | int, *,
                    mode: str = "exact", traces: int | None = None, workers: int | None = None,
-                   metrics_cfg: np.ndarray | None = None, block: int = _DEFAULT_BLOCK,
+                   metrics_cfg: np.ndarray | None = None, block: int | None = None,
                    keep_scenarios: bool = False) -> BatchResult:
     """Run every variation of ``scenario`` and return per-run metrics (and traces).
 
@@ -440,7 +454,7 @@ def simulate_batch(scenario: Scenario, variations: Sequence[Mapping[str, Any]] |
     keep every d-th sample. ``workers``: threads (default: numba's thread count; 1 runs the
     serial kernel, which is also safe inside threads of a Dask worker). ``metrics_cfg``: from
     ``ddmr.metrics.metrics_config`` (default thresholds). ``block``: runs simulated per kernel
-    call (bounds memory).
+    call (bounds memory; default 128 in exact mode, 256 in fast mode).
     """
     if mode not in MODES:
         raise ScenarioError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
@@ -461,9 +475,8 @@ def simulate_batch(scenario: Scenario, variations: Sequence[Mapping[str, Any]] |
     trace_blocks: dict[str, list[np.ndarray]] = {name: [] for name in TRACE_SIGNALS}
     report_names: tuple[str, ...] = ()
     n_trace_rows = 0
-    block = max(1, int(block))
+    block = max(1, int(_DEFAULT_BLOCK[mode] if block is None else block))
     kernel = _batch_serial if n_threads == 1 else _batch_parallel
-    previous_threads = numba.get_num_threads()
     tables: dict[tuple, np.ndarray] = {}  # fast mode: one ρ table per batch, not per block
     for start in range(0, len(variations), block):
         chunk = variations[start:start + block]
@@ -479,40 +492,48 @@ def simulate_batch(scenario: Scenario, variations: Sequence[Mapping[str, Any]] |
         if start == 0 and inputs:
             report_names = inputs[0].report_names
             first_T = inputs[0].T
-        st = _stack(inputs)
         nb = len(inputs)
-        n_rep_w = max(1, int(st.n_rep.max()))
+        out_metrics = np.empty((nb, len(METRIC_NAMES)))
+        out_rows = np.empty(nb, dtype=np.int64)
+        out_bad = np.empty(nb, dtype=np.int64)
+        per_run = list(range(nb))
+        if mode == "fast" and traces is None:
+            per_run = _run_lanes(inputs, mcfg, n_threads, out_metrics, out_rows, out_bad)
         if traces is not None:
-            n_trace_rows = int(st.n_steps.max()) // traces + 1
+            n_rep_w = max(1, max(len(k.report_names) for k in inputs))
+            n_trace_rows = max(k.n_steps for k in inputs) // traces + 1
             tr_X = np.full((nb, n_trace_rows, N_STATE), np.nan)
             tr_tau = np.full((nb, n_trace_rows, 2), np.nan)
             tr_ext = np.full((nb, n_trace_rows, 2), np.nan)
             tr_rep = np.full((nb, n_trace_rows, n_rep_w), np.nan)
             decim = int(traces)
         else:
-            tr_X = np.zeros((nb, 0, N_STATE))
-            tr_tau = np.zeros((nb, 0, 2))
-            tr_ext = np.zeros((nb, 0, 2))
-            tr_rep = np.zeros((nb, 0, n_rep_w))
+            tr_X = tr_tau = tr_ext = tr_rep = None
             decim = 0
-        out_metrics = np.empty((nb, len(METRIC_NAMES)))
-        out_rows = np.empty(nb, dtype=np.int64)
-        out_bad = np.empty(nb, dtype=np.int64)
-        args = (st.P, st.Pn, st.X0, st.T, st.substeps, st.n_steps, st.ctrl_kind, st.schedule,
-                st.n_sched, st.outer_kind, st.op, st.n_op, st.inner_kind, st.ip, st.n_ip,
-                st.ref_kind, st.refp, st.cfg, st.matched, st.ext_samples, st.n_ext, st.ext_cfg,
-                st.n_rep, st.sig_idx, mcfg, decim, tr_X, tr_tau, tr_ext, tr_rep,
-                _shared_rho_table(st, tables) if mode == "fast" else _NO_TABLE,
-                out_metrics, out_rows, out_bad)
-        if kernel is _batch_parallel:
-            numba.set_num_threads(n_threads)
-            try:
-                kernel(*args)
-            finally:
-                numba.set_num_threads(previous_threads)
-        else:
-            kernel(*args)
-        _drop_undefined(out_metrics, st.sig_idx)
+        if per_run:
+            sub = _stack([inputs[j] for j in per_run])
+            m = len(per_run)
+            sub_metrics = np.empty((m, len(METRIC_NAMES)))
+            sub_rows = np.empty(m, dtype=np.int64)
+            sub_bad = np.empty(m, dtype=np.int64)
+            if traces is not None:  # then every run is in ``per_run``, in order
+                sub_traces = (tr_X, tr_tau, tr_ext, tr_rep)
+            else:
+                n_rep_w = max(1, int(sub.n_rep.max()))
+                sub_traces = (np.zeros((m, 0, N_STATE)), np.zeros((m, 0, 2)),
+                              np.zeros((m, 0, 2)), np.zeros((m, 0, n_rep_w)))
+            args = (sub.P, sub.Pn, sub.X0, sub.T, sub.substeps, sub.n_steps, sub.ctrl_kind,
+                    sub.schedule, sub.n_sched, sub.outer_kind, sub.op, sub.n_op, sub.inner_kind,
+                    sub.ip, sub.n_ip, sub.ref_kind, sub.refp, sub.cfg, sub.matched,
+                    sub.ext_samples, sub.n_ext, sub.ext_cfg, sub.n_rep, sub.sig_idx, mcfg, decim,
+                    *sub_traces, _shared_rho_table(sub, tables) if mode == "fast" else _NO_TABLE,
+                    sub_metrics, sub_rows, sub_bad)
+            _call_parallel(kernel, n_threads, args)
+            idx = np.asarray(per_run)
+            out_metrics[idx] = sub_metrics
+            out_rows[idx] = sub_rows
+            out_bad[idx] = sub_bad
+        _drop_undefined(out_metrics, _signal_indices(inputs))
         metric_blocks.append(out_metrics)
         rows_blocks.append(out_rows)
         bad_blocks.append(out_bad)
@@ -543,6 +564,76 @@ def simulate_batch(scenario: Scenario, variations: Sequence[Mapping[str, Any]] |
 
 
 _NO_TABLE = np.zeros((0, 1, 3))
+
+
+def within_fast_tolerance(fast: np.ndarray, exact: np.ndarray,
+                          names: Sequence[str] = METRIC_NAMES) -> np.ndarray:
+    """Boolean array (shape of ``exact``): is each fast-mode metric within ``FAST_TOLERANCE``
+    of its exact-mode value (NaN matching NaN)? Columns follow ``names``."""
+    rtol = np.array([FAST_TOLERANCE[n][0] for n in names])
+    atol = np.array([FAST_TOLERANCE[n][1] for n in names])
+    both_nan = np.isnan(fast) & np.isnan(exact)
+    with np.errstate(invalid="ignore"):
+        close = np.abs(fast - exact) <= atol + rtol * np.abs(exact)
+    return both_nan | close
+
+
+def _call_parallel(kernel, n_threads: int, args: tuple) -> None:
+    """Call a numba kernel with ``n_threads`` threads (the thread count is restored after)."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(n_threads)
+    try:
+        kernel(*args)
+    finally:
+        numba.set_num_threads(previous)
+
+
+def _lane_key(k: KernelInputs) -> tuple | None:
+    """What the runs of one lane group must share, or None when the run has no lanes."""
+    if not (k.ctrl_kind == CASCADE and k.outer_kind == OUTER_THESIS
+            and k.inner_kind == INNER_GFTSMC_QR):
+        return None
+    return (k.T, k.substeps, k.n_steps, k.ref_kind, k.refp.tobytes(), k.matched.tobytes())
+
+
+def _run_lanes(inputs: list[KernelInputs], mcfg: np.ndarray, n_threads: int,
+               out_metrics: np.ndarray, out_rows: np.ndarray, out_bad: np.ndarray) -> list[int]:
+    """Run the lane-capable runs of a block in lane groups (``ddmr.sim.lanes``), writing their
+    rows of the outputs; returns the indices of the runs left for the per-run loop."""
+    groups: dict[tuple, list[int]] = {}
+    rest = []
+    for j, k in enumerate(inputs):
+        key = _lane_key(k)
+        if key is None:
+            rest.append(j)
+        else:
+            groups.setdefault(key, []).append(j)
+    for members in groups.values():
+        ks = [inputs[j] for j in members]
+        first = ks[0]
+        n_pad = lanes.LANES * -(-len(ks) // lanes.LANES)
+        n_ext = max(k.ext_samples.shape[1] for k in ks)
+        ext = np.zeros((n_pad, 2, n_ext))
+        ext_cfg = np.tile(first.ext_cfg, (n_pad, 1))
+        for i, k in enumerate(ks):
+            ext[i, :, :k.ext_samples.shape[1]] = k.ext_samples
+            ext_cfg[i] = k.ext_cfg
+        W = lanes.pack_group_inputs(*(np.stack([getattr(k, name) for k in ks])
+                                      for name in ("P", "Pn", "X0", "op", "ip", "cfg")))
+        metrics = np.empty((n_pad, len(METRIC_NAMES)))
+        rows = np.empty(n_pad, dtype=np.int64)
+        bad = np.empty(n_pad, dtype=np.int64)
+        args = (W, first.T, first.substeps, first.n_steps, first.ref_kind, first.refp,
+                first.matched, ext, ext_cfg, mcfg, metrics, rows, bad)
+        if n_threads == 1 or W.shape[0] == 1:
+            lanes.run_lane_groups_serial(*args)
+        else:
+            _call_parallel(lanes.run_lane_groups, n_threads, args)
+        idx = np.asarray(members)
+        out_metrics[idx] = metrics[:len(ks)]
+        out_rows[idx] = rows[:len(ks)]
+        out_bad[idx] = bad[:len(ks)]
+    return rest
 
 
 def _shared_rho_table(st: _Stack, cache: dict[tuple, np.ndarray]) -> np.ndarray:

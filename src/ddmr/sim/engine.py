@@ -16,9 +16,10 @@ import numpy as np
 from numba import njit
 
 from ddmr.control.cascade import N_CONTROLLER_STATE, controller_step
-from ddmr.model.dynamics import N_STATE, sincos_shift, state_rates
+from ddmr.model.dynamics import N_STATE, sincos_shift, sincos_shift_series, state_rates
 
-__all__ = ["STATE_LIMIT", "run_kernel", "external_torque", "rk4_step", "advance_period",
+__all__ = ["STATE_LIMIT", "run_kernel", "external_torque", "rk4_step", "rk4_increments",
+           "advance_period",
            "first_bad_signal", "matched_term"]
 
 STATE_LIMIT = 1e10
@@ -44,6 +45,46 @@ def matched_term(matched, wheel, t):
 
 
 @njit(cache=True, inline="always")
+def rk4_increments(P, c1, s1, wr, wl, tau_r, tau_l, rho_r0, rho_l0, rho_rh, rho_lh, rho_r1,
+                   rho_l1, h, series_only):
+    """The state increments of one RK4 step from a state with heading trig c1, s1 = cos θ,
+    sin θ and wheel speeds wr, wl [rad/s] (positions and angles do not feed back into the
+    rates), and the largest stage shift |d| [rad] of the angle additions.
+
+    With ``series_only`` the inner stages always take the series of ``sincos_shift_series`` (no
+    library call, so a loop over lanes vectorises); the caller must then redo the step where
+    that |d| exceeds ``SERIES_SHIFT_LIMIT``. Returns (Δx, Δy, Δθ, Δφ_r, Δφ_l, Δφ̇_r, Δφ̇_l, |d|).
+    """
+    half = 0.5 * h
+    x1, y1, t1, a1r, a1l = state_rates(P, c1, s1, wr, wl, tau_r, tau_l, rho_r0, rho_l0)
+    if series_only:
+        c2, s2 = sincos_shift_series(c1, s1, half * t1)
+    else:
+        c2, s2 = sincos_shift(c1, s1, half * t1)
+    w2r, w2l = wr + half * a1r, wl + half * a1l
+    x2, y2, t2, a2r, a2l = state_rates(P, c2, s2, w2r, w2l, tau_r, tau_l, rho_rh, rho_lh)
+    if series_only:
+        c3, s3 = sincos_shift_series(c1, s1, half * t2)
+    else:
+        c3, s3 = sincos_shift(c1, s1, half * t2)
+    w3r, w3l = wr + half * a2r, wl + half * a2l
+    x3, y3, t3, a3r, a3l = state_rates(P, c3, s3, w3r, w3l, tau_r, tau_l, rho_rh, rho_lh)
+    if series_only:
+        c4, s4 = sincos_shift_series(c1, s1, h * t3)
+    else:
+        c4, s4 = sincos_shift(c1, s1, h * t3)
+    w4r, w4l = wr + h * a3r, wl + h * a3l
+    x4, y4, t4, a4r, a4l = state_rates(P, c4, s4, w4r, w4l, tau_r, tau_l, rho_r1, rho_l1)
+    sixth = h / 6.0
+    return (sixth * (x1 + 2.0 * x2 + 2.0 * x3 + x4), sixth * (y1 + 2.0 * y2 + 2.0 * y3 + y4),
+            sixth * (t1 + 2.0 * t2 + 2.0 * t3 + t4), sixth * (wr + 2.0 * w2r + 2.0 * w3r + w4r),
+            sixth * (wl + 2.0 * w2l + 2.0 * w3l + w4l),
+            sixth * (a1r + 2.0 * a2r + 2.0 * a3r + a4r),
+            sixth * (a1l + 2.0 * a2l + 2.0 * a3l + a4l),
+            max(abs(half * t1), abs(half * t2), abs(h * t3)))
+
+
+@njit(cache=True, inline="always")
 def rk4_step(P, X, tau_r, tau_l, rho_r0, rho_l0, rho_rh, rho_lh, rho_r1, rho_l1, h):
     """One classical RK4 step of length h [s] under held torques, in place on X, with the matched
     terms ρ [rad/s²] of each wheel at the stage times t, t + h/2 and t + h.
@@ -52,27 +93,11 @@ def rk4_step(P, X, tau_r, tau_l, rho_r0, rho_l0, rho_rh, rho_lh, rho_r1, rho_l1,
     (``sincos_shift``). Positions and wheel angles do not feed back into the rates, so each stage
     needs only θ and the wheel speeds.
     """
-    th, wr, wl = X[2], X[5], X[6]
-    c1, s1 = math.cos(th), math.sin(th)
-    half = 0.5 * h
-    x1, y1, t1, a1r, a1l = state_rates(P, c1, s1, wr, wl, tau_r, tau_l, rho_r0, rho_l0)
-    c2, s2 = sincos_shift(c1, s1, half * t1)
-    w2r, w2l = wr + half * a1r, wl + half * a1l
-    x2, y2, t2, a2r, a2l = state_rates(P, c2, s2, w2r, w2l, tau_r, tau_l, rho_rh, rho_lh)
-    c3, s3 = sincos_shift(c1, s1, half * t2)
-    w3r, w3l = wr + half * a2r, wl + half * a2l
-    x3, y3, t3, a3r, a3l = state_rates(P, c3, s3, w3r, w3l, tau_r, tau_l, rho_rh, rho_lh)
-    c4, s4 = sincos_shift(c1, s1, h * t3)
-    w4r, w4l = wr + h * a3r, wl + h * a3l
-    x4, y4, t4, a4r, a4l = state_rates(P, c4, s4, w4r, w4l, tau_r, tau_l, rho_r1, rho_l1)
-    sixth = h / 6.0
-    X[0] += sixth * (x1 + 2.0 * x2 + 2.0 * x3 + x4)
-    X[1] += sixth * (y1 + 2.0 * y2 + 2.0 * y3 + y4)
-    X[2] += sixth * (t1 + 2.0 * t2 + 2.0 * t3 + t4)
-    X[3] += sixth * (wr + 2.0 * w2r + 2.0 * w3r + w4r)
-    X[4] += sixth * (wl + 2.0 * w2l + 2.0 * w3l + w4l)
-    X[5] += sixth * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
-    X[6] += sixth * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
+    th = X[2]
+    inc = rk4_increments(P, math.cos(th), math.sin(th), X[5], X[6], tau_r, tau_l, rho_r0, rho_l0,
+                         rho_rh, rho_lh, rho_r1, rho_l1, h, False)
+    for i in range(N_STATE):
+        X[i] += inc[i]
 
 
 @njit(cache=True, inline="always")
