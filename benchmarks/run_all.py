@@ -154,9 +154,7 @@ def bench_batch(sizes: list[int], repeats: int, big_repeats: int) -> dict[str, d
     from ddmr.sim.batch import simulate_batch
 
     out = {}
-    # thesis-circle has no matched disturbance, so fast mode has no time-only table to share
-    # there and runs the exact loop: it is timed on thesis-disturbed, against exact mode
-    cases = [("thesis-circle", "exact", n) for n in sizes]
+    cases = [("thesis-circle", mode, n) for mode in ("exact", "fast") for n in sizes]
     cases += [("thesis-disturbed", mode, sizes[-2] if len(sizes) > 1 else sizes[0])
               for mode in ("exact", "fast")]
     for name, mode, n in cases:
@@ -179,6 +177,55 @@ def bench_batch(sizes: list[int], repeats: int, big_repeats: int) -> dict[str, d
             "max_rss_kib_so_far": _rss_kib()})
         out[f"simulate_batch {name} {mode} N={n}"] = res
     return out
+
+
+FAST_FAMILIES = (("thesis-circle", ()), ("thesis-circle-omega2", ()), ("thesis-disturbed", ()),
+                 ("thesis-circle", ("controller.inner.variant=thesis-literal",)),
+                 ("thesis-circle", ("controller.torque_limit=150.0",
+                                    "controller.model.m_c=7.2")))
+
+
+def bench_fast_agreement(n_runs: int) -> dict[str, dict]:
+    """Largest |fast − exact| per metric over random starts and robots in five scenario
+    families (what ``FAST_TOLERANCE`` is stated on), for the runs that track."""
+    from ddmr.metrics import METRIC_NAMES
+    from ddmr.scenarios import load_scenario
+    from ddmr.sim.batch import FAST_TOLERANCE, FAST_TRACKING_LIMIT, simulate_batch
+
+    rng = np.random.default_rng(11)
+    worst = {m: [0.0, 0.0] for m in METRIC_NAMES}
+    lost = 0
+    same_lost = True
+    for name, extra in FAST_FAMILIES:
+        sc = load_scenario(name, list(extra))
+        variations = [{"initial.x": float(rng.uniform(-1.0, 2.0)),
+                       "initial.y": float(rng.uniform(-1.0, 2.0)),
+                       "initial.theta": float(rng.uniform(-3.0, 3.0)),
+                       "robot.m_c": float(rng.uniform(5.0, 7.5)),
+                       "robot.a": float(rng.uniform(0.0, 0.2)),
+                       "seed": np.random.SeedSequence(7, spawn_key=(i,))}
+                      for i in range(n_runs)]
+        exact = simulate_batch(sc, variations)
+        fast = simulate_batch(sc, variations, mode="fast")
+        lost_e = exact.metric("final_position_error") >= FAST_TRACKING_LIMIT
+        lost_f = fast.metric("final_position_error") >= FAST_TRACKING_LIMIT
+        lost += int(lost_e.sum())
+        same_lost &= bool(np.array_equal(lost_e, lost_f))
+        for j, m in enumerate(METRIC_NAMES):
+            a = exact.metrics[~lost_e, j]
+            b = fast.metrics[~lost_e, j]
+            ok = ~np.isnan(a)
+            if ok.any():
+                d = np.abs(a[ok] - b[ok])
+                worst[m][0] = max(worst[m][0], float(d.max()))
+                worst[m][1] = max(worst[m][1], float(np.max(d / np.maximum(np.abs(a[ok]),
+                                                                           1e-300))))
+    return {"fast vs exact": {
+        "runs": n_runs * len(FAST_FAMILIES), "lost_runs": lost, "same_runs_lost": same_lost,
+        "families": [" ".join((name, *extra)) for name, extra in FAST_FAMILIES],
+        "max_abs": {m: w[0] for m, w in worst.items()},
+        "max_rel": {m: w[1] for m, w in worst.items()},
+        "tolerance": {m: list(FAST_TOLERANCE[m]) for m in METRIC_NAMES}}}
 
 
 def bench_sweep(n: int, repeats: int, mode: str) -> dict[str, dict]:
@@ -358,9 +405,27 @@ def render(results: dict, info: dict, command: str) -> str:
                      f"{r['runs_per_s_idle_estimate']:.0f} | "
                      f"{r['tracemalloc_peak_bytes_per_run']:.0f} B |")
     L += ["", "Target: ≥ 1,000 runs/s and ≤ 2 kB per run. Memory: tracemalloc peak of a whole "
-          "batch of min(N, 1,000) runs divided by its runs (the batch builds inputs 128 runs at "
-          "a time, so the per-run figure falls as N grows: the fixed part is one block's "
-          "inputs, the growing part 27 metrics + 2 counters = 232 B per run).", "", "## Sweeps and report commands", "",
+          "batch of min(N, 1,000) runs divided by its runs (the batch builds inputs 128 runs "
+          "(exact) or 256 runs (fast) at a time, so the per-run figure falls as N grows: the "
+          "fixed part is one block's inputs and, in fast mode, its lane buffers; the growing "
+          "part 27 metrics + 2 counters = 232 B per run)."]
+    agree = results.get("fast vs exact")
+    if agree:
+        L += ["", "## Fast mode against exact mode", "",
+              f"{agree['runs']} ten-second runs from random starts (x, y ∈ [−1, 2] m, "
+              "θ ∈ [−3, 3] rad) with random robots (m_c ∈ [5, 7.5] kg, a ∈ [0, 0.2] m) in five "
+              "families: " + "; ".join(f"`{f}`" for f in agree["families"]) + ". "
+              f"{agree['lost_runs']} runs lose the reference (final error ≥ 0.1 m, all in the "
+              "saturated family, from torque-limit windup); fast mode loses "
+              f"{'the same' if agree['same_runs_lost'] else 'different'} runs. Largest "
+              "differences over the runs that track, against the stated tolerance "
+              "(`ddmr.sim.batch.FAST_TOLERANCE`, |fast − exact| ≤ atol + rtol·|exact|):", "",
+              "| metric | max abs difference | max rel difference | rtol | atol |",
+              "|---|---|---|---|---|"]
+        for m, d in agree["max_abs"].items():
+            rtol, atol = agree["tolerance"][m]
+            L.append(f"| {m} | {d:.2e} | {agree['max_rel'][m]:.2e} | {rtol:g} | {atol:g} |")
+    L += ["", "## Sweeps and report commands", "",
           "| case | median wall | timed runs | runs/s | target |", "|---|---|---|---|---|"]
     for key, r in results.items():
         if key.startswith("ddmr sweep"):
@@ -382,7 +447,7 @@ def main() -> None:
     ap.add_argument("--write", type=Path, help="write the Markdown report here")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="small sizes (smoke test)")
-    ap.add_argument("--only", default="single,cli,peers,batch,sweep,hooks",
+    ap.add_argument("--only", default="single,cli,peers,batch,agreement,sweep,hooks",
                     help="comma-separated sections")
     ap.add_argument("--sweep-mode", default="fast", choices=("exact", "fast"))
     ap.add_argument("--render-only", action="store_true",
@@ -409,6 +474,8 @@ def main() -> None:
     if "batch" in sections:
         sizes = [1, 10, 100] if args.quick else [1, 100, 1000, 10_000]
         results.update(bench_batch(sizes, args.repeats, big_repeats=1 if args.quick else 1))
+    if "agreement" in sections:
+        results.update(bench_fast_agreement(8 if args.quick else 64))
     if "sweep" in sections:
         results.update(bench_sweep(big, 1, args.sweep_mode))
     if "hooks" in sections:

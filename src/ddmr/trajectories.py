@@ -139,7 +139,7 @@ def _spline(rp, t, out):
     out[4], out[5], out[6], out[7] = _horner3(rp, cy0 + lo * (k + 1), k, tau)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def position_derivatives(kind, rp, t, out):
     """Write (x, ẋ, ẍ, x⃛, y, ẏ, ÿ, y⃛) of reference ``kind`` at time t [s] into ``out``."""
     if kind == CIRCLE:
@@ -188,7 +188,7 @@ def position_derivatives(kind, rp, t, out):
             out[i] = math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reference_state(kind, rp, t, work):
     """(x_d, y_d, θ_d, v_d, ω_d, v̇_d, ω̇_d) at time t; ``work`` is scratch of length 8."""
     position_derivatives(kind, rp, t, work)

@@ -71,7 +71,7 @@ def computed_torque(Pn, u_r, u_l, phi_r_dot, phi_l_dot):
     return mr + cr, ml + cl
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def inner_command(kind, ip, Pn, e_r, e_l, e_r_dot, e_l_dot, acc_rd, acc_ld,
                   phi_r_dot, phi_l_dot, floor, variant, cs):
     """Dispatch to inner law ``kind``: returns (τ_r, τ_l, s_r, s_l, guard_acts).

@@ -83,7 +83,7 @@ def thesis_sliding_variables(x_e, y_e, cos_e, sin_e, v_d, omega_d, v, omega, g_t
     return (x_e_dot - y_e_dot) + g_trans, (omega_d - omega) + g_rot
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def outer_command(kind, op, x_e, y_e, theta_e, cos_e, sin_e, v_d, omega_d, v, omega):
     """Dispatch to outer law ``kind``: returns (v_c, ω_c, s_trans, s_rot).
 
