@@ -83,6 +83,7 @@ def bench_single(repeats: int) -> dict[str, dict]:
     from ddmr.sim.setup import build_inputs
 
     out = {}
+    repeats = max(repeats, 25)  # a run takes milliseconds: more repeats steady the median
     for name in ("open-loop-forward", "thesis-circle"):
         sc = load_scenario(name)
         out[f"simulate {name}"] = timed(lambda: simulate(sc), repeats)
@@ -291,58 +292,54 @@ TARGETS = {
 
 ANALYSIS = """## What the numbers say
 
-**Batch throughput.** `simulate_batch` spreads runs over the cores with `numba.prange`; each run
-is the sampled-data loop of `run_kernel` calling the same compiled functions, so throughput is
-cores / (CPU time per run). A 10 s `thesis-circle` run costs about 8 ms of CPU (10,000 control
-steps, each with 4 RK4 substeps), i.e. about 250 runs/s on two idle cores — what a plain
-`prange` gives, and a quarter of the issue's 1,000 runs/s target. The target means ≤ 2 ms of CPU
-per run, 200 ns per control step. Each step makes about 30 scalar libm calls (exp, log, pow, tanh
-in the GFT surfaces and the quick reaching law; cos, sin, atan2, sqrt in the reference and the
-posture error) plus a cos and a sin per RK4 substep: at 10–20 ns each that alone is 400–600 ns.
-Getting under 200 ns needs those functions evaluated for several runs at once (AVX-512 is
-available: 8 doubles per instruction). This numba build has no SVML (`numba -s`: "SVML state:
-False"), so LLVM does not vectorise a loop over runs that calls `math.exp`; and the controller
-functions take per-run arrays and branch (sign, the two branches of the stable logistic, the G′
-guard, the reaching law's zero test), so a vectorisable loop over runs would need branch-free,
-structure-of-arrays versions of them — a second copy of the equations, which the design rules
-out. What would reach the target, for the lead to decide: (1) write the scalar building blocks
-(surfaces, reaching law, posture error, state_rates) branch-free and callable on structure-of-
-arrays data so that one copy serves both paths; (2) give numba a vector math library (Intel's
-SVML via the `icc_rt` package, or LLVM's libmvec mapping) and restructure the batch loop over
-runs; (3) let `controller_step` take a precomputed reference sample, so that the reference
-(cos, sin, atan2, sqrt: ~10 % of a step) is computed once per step for all runs that share it.
+**Single run.** A 10 s `thesis-circle` run is 10,000 control steps, each with 4 RK4 substeps.
+Two changes brought it under the 7 ms target: the Coriolis torque of the plant is formed with
+the derived parameter k_c = c r/(2D), so no division sits on the chain of dependent operations
+from one RK4 stage to the next (the stages are latency-bound: each needs the previous stage's
+wheel speeds), and the outer/inner dispatch and the reference are inlined into the kernel.
+The single-run figures sit close to the target on this shared machine (see the caveats).
 
-**Fast mode** does what can be done today without a second copy of any equation: the matched
-uncertainty ρ(t) = A sin(f t), needed at three stage times of every RK4 substep, is tabulated
-once per block of runs (same libm call, same argument), instead of once per run. It is bit-exact
-(stated tolerance 0, checked by `tests/test_batch.py`) and 1.3–1.4× faster on the disturbed
-scenarios; `thesis-circle` has no matched term, so there fast mode equals exact mode. Fast-math
-is not used (and was not measured): the kernel's cost is in libm calls, which fast-math does not
-vectorise here, and the sliding-mode loop switches sign(s) on last-bit differences, so results
-would drift from exact mode in integer counts (switchings, guard actions) for little gain.
+**Exact batch.** `simulate_batch(mode="exact")` spreads runs over the cores with
+`numba.prange`; each run is the single-run loop, so throughput is cores / (CPU time per run):
+about 250 runs/s on two cores, 8 ms of CPU per run. Each control step makes about 34 scalar libm
+calls (exp, log, pow, tanh in the GFT surfaces and the quick reaching law, cos and sin in the
+posture error and in every RK4 substep).
 
-**Memory.** The batch validates and translates 128 runs at a time, keeps 27 metrics and two
-counters per run (232 B) and drops the per-run scenarios unless asked (`keep_scenarios=True`), so
-memory per run falls as N grows: in exact mode it is under the 2 kB target from N ≈ 1,000 on.
-Fast mode adds its shared ρ table (n_steps × substeps × 3 doubles: 0.96 MB for a 10 s run),
-which is over the target per run at N = 1,000 and about 1.1 kB per run at N = 10,000; below a few
-hundred runs the fixed costs (one block's inputs, the table) dominate.
+**Fast batch** (`mode="fast"`, the default of `ddmr sweep`) restructures the thesis cascade for
+the processor, as the issue asked. 64 runs that share the time axis, the reference and ρ(t)
+form a lane group whose signals live structure-of-arrays in one float64 buffer at compile-time
+offsets, so LLVM vectorises every loop over the lanes without run-time aliasing checks (8
+doubles per AVX-512 instruction). numba has no SVML here (`numba -s`: "SVML state: False"), so
+the transcendental functions are called for 8 lanes at once from glibc's libmvec through numba
+intrinsics (`ddmr.vecmath`); the reference and ρ(t) are computed once per step for the group;
+sign and abs forms become selects. The loops call the single-run building blocks, split where
+they call a transcendental function, so there is one copy of each equation. fast-math is not
+used. CPU per run falls from 8 ms to about 1.4 ms: ≥ 1,000 runs/s from a few hundred runs on.
+Below that the fixed cost of whole 64-lane groups dominates (one run costs a 64-lane group, 77 ms:
+use exact mode for a handful of runs). The agreement with exact mode is measured above; the
+stated tolerance is about 10× the largest difference seen.
+
+**Memory.** Metrics-only batches keep 27 metrics and two counters per run (232 B) plus one
+block's inputs (128 runs exact, 256 fast, with four 64-lane buffers of ~110 kB in fast mode), so
+the per-run figure falls as N grows and is under 2 kB from N ≈ 1,000 on for `thesis-circle`.
+`thesis-disturbed` carries each run's external-torque samples, which fast mode copies once more
+into its lane block: 2.5 kB per run at N = 1,000.
 
 **Sweeps** add Python work per run (drawing inputs, validating the overridden scenario section,
-`build_inputs`, the Parquet rows: about 0.5 ms per run) and run chunks in a process pool (one
-process per core, each loading the kernel from numba's cache). A 10,000-run sweep of 10 s runs is
-bounded below by 10,000 × 8 ms / 2 cores = 40 s of kernel time on an idle machine, so the 30 s
-target is out of reach for the same reason as the batch target.
+`build_inputs`, the Parquet rows) and run 256-run chunks in a process pool (one process per
+core, each loading the kernels from numba's cache). With fast mode a 10,000-run sweep of 10 s
+runs takes about 11 s, inside the 30 s target; `--mode exact` takes about 46 s.
 
 **Caveats.** (a) This 2-core machine is a shared virtual machine: its speed drifts by tens of
-per cent within minutes (the same unchanged `thesis-circle` kernel measured 7.0, 7.1, 8.2, 9.0
-and 10.9 ms medians in separate processes within ten minutes, with nothing else running), so
-compare ratios taken in one process rather than absolute times across runs; the single-run
-`thesis-circle` figure straddles its 7 ms target and is reported as missed when its median is
-above it. (b) ddmr keys its
-numba cache on a digest of all its source files, so any edit to any module recompiles every
-kernel (30–70 s per kernel variant here); "warm cache" numbers assume no edit since the previous
-run, and subprocess benchmarks taken while files change include compilation.
+per cent within minutes (the same unchanged `thesis-circle` kernel has measured medians from 7.0
+to 10.9 ms in separate processes within ten minutes, with nothing else running), so compare
+ratios taken in one process rather than absolute times across runs. The single-run
+`thesis-circle` medians (25 runs each) are under their 7 ms target here by less than 15 %; a busier minute
+can push one over it. (b) ddmr keys its numba cache on a digest of all its source files, so any
+edit to any module recompiles every kernel (30–70 s per kernel variant here); "warm cache"
+numbers assume no edit since the previous run, and subprocess benchmarks taken while files
+change include compilation. (c) Fast mode needs glibc's libmvec and AVX2 or AVX-512
+(`ddmr.vecmath.BACKEND`); elsewhere the same lanes run with scalar libm calls, slower.
 """
 
 
@@ -463,6 +460,10 @@ def main() -> None:
     sections = set(args.only.split(","))
     info = machine()
     results: dict = {}
+    saved_path = HERE / "results.json"
+    if sections != set(ap.get_default("only").split(",")) and saved_path.exists():
+        # a partial run updates the saved results instead of replacing them
+        results.update(json.loads(saved_path.read_text())["results"])
     big = 200 if args.quick else 10_000
     if "single" in sections:
         results.update(bench_single(args.repeats))
