@@ -253,3 +253,108 @@ def control_run(scenario, *, t_span: float, n_points: int = 101):
     ct.input_output_response(sys, t, 0.0, x0, solve_ivp_method="RK45",
                              solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-9})
     return f.calls[0], time.perf_counter() - start
+
+
+# --- the same loop compiled with numba: an independent numba implementation ------------------
+
+def _numba_helpers():
+    """The scalar helpers above, each compiled by numba from its own source (so that they call
+    each other compiled): the building blocks of ``numba_run``."""
+    import inspect
+
+    from numba import njit
+
+    ns = {"math": math}
+    for fn in (_logistic, _sign, _gft, _gft_d, _reach, _wrap, _reference):
+        exec(inspect.getsource(fn), ns)  # noqa: S102 - our own source, re-bound to compiled peers
+        ns[fn.__name__] = njit(ns[fn.__name__])
+    return ns
+
+
+_NUMBA = {}
+
+
+def _numba_loop_factory():
+    from numba import njit
+
+    h_ = _numba_helpers()
+    gft, gft_d, reach, wrap, reference = (h_["_gft"], h_["_gft_d"], h_["_reach"], h_["_wrap"],
+                                          h_["_reference"])
+
+    @njit
+    def plant(th, wr, wl, tr, tl, r, D, c, mi11, mi12):
+        v = 0.5 * r * (wr + wl)
+        om = 0.5 * r * (wr - wl) / D
+        ct = c * om
+        br, bl = tr - ct * wl, tl + ct * wr
+        return (v * math.cos(th), v * math.sin(th), om, mi11 * br + mi12 * bl,
+                mi12 * br + mi11 * bl)
+
+    @njit
+    def loop(X, T, m, n_steps, plant_p, model_p, rot, trans, surf, rp, floor, tau_f, limit,
+             ref):
+        r, D, c, mi11, mi12 = plant_p
+        rn, Dn, cn, m11, m12 = model_p
+        h = T / m
+        prd = pld = acc_r = acc_l = phrd = phld = 0.0
+        for k in range(n_steps):
+            t = k * T
+            xd, yd, thd, vd, wd = reference(t, ref)
+            dx, dy = xd - X[0], yd - X[1]
+            cs, sn = math.cos(X[2]), math.sin(X[2])
+            xe, ye, the = cs * dx + sn * dy, -sn * dx + cs * dy, wrap(thd - X[2])
+            vc = vd + wd * (xe + ye) + gft(xe - ye, trans)
+            wc = wd + gft(the, rot)
+            rd, ld = (vc + Dn * wc) / rn, (vc - Dn * wc) / rn
+            if k == 0:
+                phrd, phld, prd, pld = X[3], X[4], rd, ld
+            gain = T / (tau_f + T)
+            acc_r += gain * ((rd - prd) / T - acc_r)
+            acc_l += gain * ((ld - pld) / T - acc_l)
+            prd, pld = rd, ld
+            er, el, edr, edl = phrd - X[3], phld - X[4], rd - X[5], ld - X[6]
+            gr, gpr = gft_d(er, surf, floor)
+            gl, gpl = gft_d(el, surf, floor)
+            ur = acc_r + gpr * edr + reach(edr + gr, rp)
+            ul = acc_l + gpl * edl + reach(edl + gl, rp)
+            ct = cn * 0.5 * rn * (X[5] - X[6]) / Dn
+            tr = min(max(m11 * ur + m12 * ul + ct * X[6], -limit), limit)
+            tl = min(max(m12 * ur + m11 * ul - ct * X[5], -limit), limit)
+            phrd += T * rd
+            phld += T * ld
+            for _ in range(m):
+                th, wr, wl = X[2], X[5], X[6]
+                k1 = plant(th, wr, wl, tr, tl, r, D, c, mi11, mi12)
+                k2 = plant(th + 0.5 * h * k1[2], wr + 0.5 * h * k1[3], wl + 0.5 * h * k1[4], tr,
+                           tl, r, D, c, mi11, mi12)
+                k3 = plant(th + 0.5 * h * k2[2], wr + 0.5 * h * k2[3], wl + 0.5 * h * k2[4], tr,
+                           tl, r, D, c, mi11, mi12)
+                k4 = plant(th + h * k3[2], wr + h * k3[3], wl + h * k3[4], tr, tl, r, D, c, mi11,
+                           mi12)
+                s6 = h / 6.0
+                X[0] += s6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+                X[1] += s6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+                X[2] += s6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+                X[3] += s6 * (wr + 2 * (wr + 0.5 * h * k1[3]) + 2 * (wr + 0.5 * h * k2[3])
+                              + wr + h * k3[3])
+                X[4] += s6 * (wl + 2 * (wl + 0.5 * h * k1[4]) + 2 * (wl + 0.5 * h * k2[4])
+                              + wl + h * k3[4])
+                X[5] += s6 * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3])
+                X[6] += s6 * (k1[4] + 2 * k2[4] + 2 * k3[4] + k4[4])
+        return X
+
+    return loop
+
+
+def numba_run(scenario) -> np.ndarray:
+    """``pure_python_run`` compiled by numba (no matched term, no traces, no checks: only the
+    final state), an independent numba implementation of the thesis loop."""
+    if "loop" not in _NUMBA:
+        _NUMBA["loop"] = _numba_loop_factory()
+    q = _params(scenario)
+    assert q["amp"] == 0.0, "numba_run has no matched disturbance"
+    return _NUMBA["loop"](np.array(scenario.initial.as_tuple(), dtype=np.float64),
+                          scenario.sim.control_period, scenario.sim.substeps,
+                          scenario.sim.n_steps, (q["r"], q["D"], q["c"], q["Mi11"], q["Mi12"]),
+                          (q["rn"], q["Dn"], q["cn"], q["M11"], q["M12"]), q["rot"], q["trans"],
+                          q["surf"], q["reach"], q["floor"], q["tau_f"], q["limit"], q["ref"])

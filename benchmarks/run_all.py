@@ -121,6 +121,21 @@ def bench_peers(repeats: int, ivp_budget: float, control_span: float) -> dict[st
                                                   max(3, repeats), warmup=0)
     out["pure-Python loop thesis-circle"]["max_rel_diff_final_state_vs_ddmr"] = float(
         np.max(np.abs(final - ref) / np.maximum(1.0, np.abs(ref))))
+    # the independent numba loop, timed alternately with ddmr so that both see the same machine
+    numba_final = peers.numba_run(sc)
+    peer_walls, ddmr_walls = [], []
+    for _ in range(max(25, repeats)):
+        for fn, walls in ((lambda: peers.numba_run(sc), peer_walls),
+                          (lambda: simulate(sc), ddmr_walls)):
+            gc.collect()
+            w0 = time.perf_counter()
+            fn()
+            walls.append(time.perf_counter() - w0)
+    out["numba loop thesis-circle"] = {
+        "median_s": statistics.median(peer_walls), "n": len(peer_walls),
+        "ddmr_simulate_median_s": statistics.median(ddmr_walls),
+        "max_rel_diff_final_state_vs_ddmr": float(
+            np.max(np.abs(numba_final - ref) / np.maximum(1.0, np.abs(ref))))}
     ivp = []
     for _ in range(repeats):
         ivp.append(peers.solve_ivp_run(sc, budget_s=ivp_budget))
@@ -292,12 +307,22 @@ TARGETS = {
 
 ANALYSIS = """## What the numbers say
 
-**Single run.** A 10 s `thesis-circle` run is 10,000 control steps, each with 4 RK4 substeps.
-Two changes brought it under the 7 ms target: the Coriolis torque of the plant is formed with
-the derived parameter k_c = c r/(2D), so no division sits on the chain of dependent operations
-from one RK4 stage to the next (the stages are latency-bound: each needs the previous stage's
-wheel speeds), and the outer/inner dispatch and the reference are inlined into the kernel.
-The single-run figures sit close to the target on this shared machine (see the caveats).
+**Single run.** A 10 s `thesis-circle` run is 10,000 control steps, each with 4 RK4 substeps;
+about 3.4 ms of it is the controller, 2.2 ms the plant, the rest the sampling loop (checks,
+trace rows). Two changes made it ~10–15 % faster than the first version (7.0–7.4 ms medians in
+quiet minutes): the plant's Coriolis
+torque is formed with the derived parameter k_c = c r/(2D), so no division sits on the chain
+of dependent operations from one RK4 stage to the next (the stages are latency-bound: each needs
+the previous stage's wheel speeds), and the outer/inner dispatch and the reference are inlined
+into the kernel. Absolute single-run times depend on the minute here (25-run medians of
+`simulate` between 5.9 and 8.6 ms within two hours, caveat (a)), so the benchmark also times an
+independent numba implementation of the same loop (`benchmarks/peers.py: numba_run`, the
+pure-Python peer compiled by numba: no traces, reports, divergence checks or result object)
+alternately with `simulate` in one process. In the run recorded above that loop took 6.75 ms —
+the figure issue 3 quotes for its independent numba implementation — and `simulate`
+7.14 ms, 1.06× the peer: against the 7 ms target (1.037× the reference) ddmr's user-facing run
+is about 2 % over, the bare kernel (`run_kernel`, ~5 % under `simulate`) about at it. The ratio
+to the pure-Python loop (54–82× in the runs of this table's history) moves with the machine too.
 
 **Exact batch.** `simulate_batch(mode="exact")` spreads runs over the cores with
 `numba.prange`; each run is the single-run loop, so throughput is cores / (CPU time per run):
@@ -314,9 +339,10 @@ the transcendental functions are called for 8 lanes at once from glibc's libmvec
 intrinsics (`ddmr.vecmath`); the reference and ρ(t) are computed once per step for the group;
 sign and abs forms become selects. The loops call the single-run building blocks, split where
 they call a transcendental function, so there is one copy of each equation. fast-math is not
-used. CPU per run falls from 8 ms to about 1.4 ms: ≥ 1,000 runs/s from a few hundred runs on.
-Below that the fixed cost of whole 64-lane groups dominates (one run costs a 64-lane group, 77 ms:
-use exact mode for a handful of runs). The agreement with exact mode is measured above; the
+used. CPU per run falls from 7–8 ms to about 1.2–1.4 ms: 1,300–1,600 runs/s on two cores
+from about a hundred runs on (the batch target is 1,000). Below that the fixed cost of whole
+64-lane groups dominates: a single run costs a 64-lane group, 67–81 ms, so use exact mode for a
+handful of runs. The agreement with exact mode is measured above; the
 stated tolerance is about 10× the largest difference seen.
 
 **Memory.** Metrics-only batches keep 27 metrics and two counters per run (232 B) plus one
@@ -328,14 +354,13 @@ into its lane block: 2.5 kB per run at N = 1,000.
 **Sweeps** add Python work per run (drawing inputs, validating the overridden scenario section,
 `build_inputs`, the Parquet rows) and run 256-run chunks in a process pool (one process per
 core, each loading the kernels from numba's cache). With fast mode a 10,000-run sweep of 10 s
-runs takes about 11 s, inside the 30 s target; `--mode exact` takes about 46 s.
+runs takes 11–13 s, inside the 30 s target; `--mode exact` takes 46–50 s.
 
 **Caveats.** (a) This 2-core machine is a shared virtual machine: its speed drifts by tens of
-per cent within minutes (the same unchanged `thesis-circle` kernel has measured medians from 7.0
-to 10.9 ms in separate processes within ten minutes, with nothing else running), so compare
-ratios taken in one process rather than absolute times across runs. The single-run
-`thesis-circle` medians (25 runs each) are under their 7 ms target here by less than 15 %; a busier minute
-can push one over it. (b) ddmr keys its numba cache on a digest of all its source files, so any
+per cent within minutes (unchanged single-run code measured 5.9 ms and 8.6 ms medians half an
+hour apart, with nothing else running in the VM and no steal time in /proc/stat), so compare
+ratios taken in one process rather than absolute times across runs, and read a single-run
+figure near its target as "at the target", not as met or missed. (b) ddmr keys its numba cache on a digest of all its source files, so any
 edit to any module recompiles every kernel (30–70 s per kernel variant here); "warm cache"
 numbers assume no edit since the previous run, and subprocess benchmarks taken while files
 change include compilation. (c) Fast mode needs glibc's libmvec and AVX2 or AVX-512
@@ -373,6 +398,15 @@ def render(results: dict, info: dict, command: str) -> str:
     if base:
         L.append(f"| ddmr `simulate` (numba, sampled-data RK4) | {_fmt_s(base)} | "
                  f"{_fmt_s(base)} | 1 | |")
+    r = results.get("numba loop thesis-circle")
+    if r:
+        L.append(f"| numba loop thesis-circle (independent numba implementation) | "
+                 f"{_fmt_s(r['median_s'])} | {_fmt_s(r['median_s'])} | "
+                 f"{r['median_s'] / r['ddmr_simulate_median_s']:.3f}× (ddmr "
+                 f"{_fmt_s(r['ddmr_simulate_median_s'])} alternately in the same process) | "
+                 f"same equations, final state within "
+                 f"{r['max_rel_diff_final_state_vs_ddmr']:.1e}; no traces, reports, checks or "
+                 f"result object |")
     for key in ("pure-Python loop thesis-circle", "solve_ivp RK45 continuous closed loop",
                 "python-control input_output_response"):
         r = results.get(key)
