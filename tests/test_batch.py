@@ -12,7 +12,7 @@ from ddmr.errors import ScenarioError
 from ddmr.metrics import METRIC_NAMES, compute_metrics
 from ddmr.scenarios import load_scenario
 from ddmr.sim import simulate
-from ddmr.sim.batch import FAST_TOLERANCE, scenario_for, simulate_batch, within_fast_tolerance
+from ddmr.sim.batch import FAST_ATOL, FAST_RTOL, scenario_for, simulate_batch
 
 # short runs with both disturbances switched on early, so every term acts within 1.5 s
 DISTURBED = ["sim.t_final=1.5", "disturbance.external.t_on_right=0.4",
@@ -123,15 +123,13 @@ def test_diverged_run_is_flagged_like_simulate():
 
 
 def test_fast_mode_within_stated_tolerance(nominal_fixed, variations):
-    """The disturbed thesis runs take the lanes in fast mode: within FAST_TOLERANCE of exact
-    mode per metric (tests/test_lanes.py covers more cases)."""
+    """The disturbed thesis runs take the lanes in fast mode; the stated tolerance is zero
+    (tests/test_lanes.py covers more cases)."""
     exact = simulate_batch(nominal_fixed, variations, workers=2)
     fast = simulate_batch(nominal_fixed, variations, mode="fast", workers=2)
     assert fast.mode == "fast"
-    assert set(FAST_TOLERANCE) == set(METRIC_NAMES)
-    np.testing.assert_array_equal(np.isnan(fast.metrics), np.isnan(exact.metrics))
-    assert within_fast_tolerance(fast.metrics, exact.metrics).all()
-    assert not np.array_equal(fast.metrics, exact.metrics)  # the lanes did run
+    assert FAST_RTOL == 0.0 and FAST_ATOL == 0.0
+    np.testing.assert_array_equal(fast.metrics, exact.metrics)
     # with traces, fast mode takes the exact loop
     fast_traced = simulate_batch(nominal_fixed, variations[:2], mode="fast", traces=1, workers=1)
     exact_traced = simulate_batch(nominal_fixed, variations[:2], traces=1, workers=1)

@@ -1,6 +1,6 @@
 """Fast mode's SIMD lanes (ddmr.sim.lanes, ddmr.vecmath): the vector math library's accuracy,
-agreement with exact mode within the stated tolerance, and results that do not depend on the
-other runs of the batch or on the thread count."""
+fast mode equal to exact mode bit for bit, and results that do not depend on the other runs of
+the batch or on the thread count."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ from numba import njit
 
 from ddmr import vecmath
 from ddmr.control.registry import controller_config
-from ddmr.metrics import METRIC_NAMES
 from ddmr.scenarios import load_scenario
-from ddmr.sim.batch import FAST_TRACKING_LIMIT, simulate_batch, within_fast_tolerance
+from ddmr.sim import batch as batch_module
+from ddmr.sim.batch import FAST_ATOL, FAST_RTOL, simulate_batch
 from ddmr.sim.lanes import LANES
 
 SHORT = ["sim.t_final=2.0"]
@@ -95,17 +95,26 @@ def _variations(n, seed):
              "seed": np.random.SeedSequence(7, spawn_key=(i,))} for i in range(n)]
 
 
-def _assert_within_tolerance(fast, exact):
+def _assert_identical(fast, exact):
+    assert FAST_RTOL == 0.0 and FAST_ATOL == 0.0  # the stated tolerance
     np.testing.assert_array_equal(fast.rows, exact.rows)
     np.testing.assert_array_equal(fast.bad_signal, exact.bad_signal)
-    np.testing.assert_array_equal(np.isnan(fast.metrics), np.isnan(exact.metrics))
-    # the stated tolerance holds for the runs that track; the others are lost in both modes
-    lost = exact.metric("final_position_error") >= FAST_TRACKING_LIMIT
-    np.testing.assert_array_equal(fast.metric("final_position_error") >= FAST_TRACKING_LIMIT, lost)
-    ok = within_fast_tolerance(fast.metrics, exact.metrics)
-    bad = [(i, METRIC_NAMES[j], fast.metrics[i, j], exact.metrics[i, j])
-           for i, j in zip(*np.nonzero(~ok)) if not lost[i]]
-    assert not bad, bad[:5]
+    np.testing.assert_array_equal(fast.metrics, exact.metrics)  # NaN where NaN, else bitwise
+
+
+@pytest.fixture
+def lane_runs(monkeypatch):
+    """Counts the runs that the lane kernels simulate (so a test can tell that fast mode used
+    them rather than the exact loop)."""
+    count = [0]
+    for name in ("run_lane_groups", "run_lane_groups_serial"):
+        kernel = getattr(batch_module.lanes, name)
+
+        def counted(*args, _kernel=kernel):
+            count[0] += int(np.sum(args[-1] != -99))  # every lane row of the output
+            _kernel(*args)
+        monkeypatch.setattr(batch_module.lanes, name, counted)
+    return count
 
 
 @pytest.mark.parametrize("scenario, extra", [
@@ -115,20 +124,15 @@ def _assert_within_tolerance(fast, exact):
     ("thesis-circle", ["controller.inner.variant=thesis-literal"]),
     ("thesis-circle", ["controller.torque_limit=150.0", "controller.model.m_c=7.2"]),
 ], ids=["circle", "omega2", "disturbed", "thesis-literal", "saturated-mismatched"])
-def test_fast_mode_agrees_with_exact_mode(scenario, extra):
-    """Full 10 s runs from random starts with random robots: the sample that FAST_TOLERANCE is
-    stated on (docs/performance.md lists the measured differences)."""
+def test_fast_mode_equals_exact_mode(scenario, extra, lane_runs):
+    """Full 10 s runs from random starts with random robots, including runs that chatter hard and
+    runs that lose the reference under saturation: bit for bit."""
     sc = load_scenario(scenario, extra)
     variations = _variations(32, seed=11)
     exact = simulate_batch(sc, variations, workers=2)
     fast = simulate_batch(sc, variations, mode="fast", workers=2)
-    _assert_within_tolerance(fast, exact)
-    assert not np.array_equal(fast.metrics, exact.metrics)  # the lanes, not the exact loop, ran
-    # where the run converges, the agreement is far inside the stated tolerance
-    col = METRIC_NAMES.index("iae_position")
-    converged = exact.metric("final_position_error") < 0.02  # [m]
-    assert converged.sum() >= 8
-    assert np.max(np.abs(fast.metrics[converged, col] / exact.metrics[converged, col] - 1)) < 1e-6
+    assert lane_runs[0] == 64  # the 32 runs (and 32 padding lanes) took the lanes
+    _assert_identical(fast, exact)
 
 
 def test_fast_turns_take_the_exact_rk4_step():
@@ -139,7 +143,7 @@ def test_fast_turns_take_the_exact_rk4_step():
     assert 0.5 * sc.sim.control_period * sc.robot.r * 800.0 / (2 * sc.robot.D) > 0.01
     exact = simulate_batch(sc, 3, workers=1)
     fast = simulate_batch(sc, 3, mode="fast", workers=1)
-    _assert_within_tolerance(fast, exact)
+    _assert_identical(fast, exact)
 
 
 def test_a_runs_fast_numbers_do_not_depend_on_its_batch_or_threads():
@@ -156,16 +160,15 @@ def test_a_runs_fast_numbers_do_not_depend_on_its_batch_or_threads():
         np.testing.assert_array_equal(alone.metrics[0], together.metrics[j])
 
 
-def test_mixed_batch_keeps_order_and_sends_other_controllers_to_the_exact_loop():
+def test_mixed_batch_keeps_order_and_sends_other_controllers_to_the_exact_loop(lane_runs):
     sc = load_scenario("thesis-circle", SHORT)
     other = controller_config("kanayama+pid").model_dump(mode="python")
     variations = [{}, {"controller": other}, {"initial.x": 0.3}, {"reference.omega": 2.0}]
     exact = simulate_batch(sc, variations, workers=2)
     fast = simulate_batch(sc, variations, mode="fast", workers=2)
-    _assert_within_tolerance(fast, exact)
-    np.testing.assert_array_equal(fast.metrics[1], exact.metrics[1])  # no lanes: exact loop
-    for j in (0, 2, 3):  # lanes (the Ω = 2 run in a group of its own)
-        assert not np.array_equal(fast.metrics[j], exact.metrics[j])
+    _assert_identical(fast, exact)
+    # two lane groups (Ω = 1 and Ω = 2), 64 lanes each; the Kanayama+PID run took the exact loop
+    assert lane_runs[0] == 2 * LANES
 
 
 def test_diverging_lanes_stop_like_exact_mode():
@@ -175,11 +178,39 @@ def test_diverging_lanes_stop_like_exact_mode():
         exact = simulate_batch(sc, variations, workers=1)
         fast = simulate_batch(sc, variations, mode="fast", workers=1)
     assert exact.diverged.tolist() == [True, False, True]
-    _assert_within_tolerance(fast, exact)
-    # the clockwise circle, which the thesis law cannot follow, diverges in both modes, within
-    # 10 ms of each other after ~9.1 s of growing error (a diverging run is ill-conditioned)
+    _assert_identical(fast, exact)
+    # the clockwise circle, which the thesis law cannot follow, diverges at the same sample
     cw = load_scenario("thesis-circle", ["reference.omega=-1.0"])
     exact = simulate_batch(cw, 2, workers=1)
     fast = simulate_batch(cw, 2, mode="fast", workers=1)
-    assert exact.diverged.all() and fast.diverged.all()
-    assert np.all(exact.rows > 9000) and np.all(np.abs(fast.rows - exact.rows) <= 10)
+    assert exact.diverged.all() and np.all(exact.rows > 9000)
+    _assert_identical(fast, exact)
+
+
+# --- the single-run kernel's packed calls ------------------------------------------------------
+
+def test_packed_pairs_equal_the_single_building_blocks():
+    """gft_pair, gft_and_derivative_pair and reaching_term_pair (one vector call per pair of
+    exps, powers, logs, tanhs) equal the per-value functions to within libmvec's rounding."""
+    from ddmr.control.reaching import reaching_term, reaching_term_pair
+    from ddmr.control.surfaces import gft, gft_and_derivative, gft_and_derivative_pair, gft_pair
+
+    rot = np.array([5.0, 1.0, 1.2, 1.4, 1.0, 0.6])
+    trans = np.array([10.0, 1.0, 1.2, 1.4, 1.0, 0.6])
+    rp = np.array([2.0, 3.0, 0.5, 1.3, 0.5, 600.0, 400.0, 10.0, 0.5])
+    values = (0.0, 5e-324, 1e-300, -1e-9, 5e-5, -0.01, 0.3, -0.999, 1.0, 1.05, -7.0, 1e3, 1e200)
+    for a in values:
+        for b in values[::-1]:
+            ga, gb = gft_pair(a, trans, b, rot)
+            assert ga == pytest.approx(gft(a, trans), rel=1e-14, abs=0.0)
+            assert gb == pytest.approx(gft(b, rot), rel=1e-14, abs=0.0)
+            pa, pb = gft_and_derivative_pair(a, b, rot, 1e-4)
+            for got, x in ((pa, a), (pb, b)):
+                want = gft_and_derivative(x, rot, 1e-4)
+                assert got[2] == want[2]
+                assert got[0] == pytest.approx(want[0], rel=1e-14, abs=0.0)
+                assert got[1] == pytest.approx(want[1], rel=1e-14, abs=0.0)
+            if abs(a) < 1e200 and abs(b) < 1e200:  # R overflows beyond |s| ≈ 1e236
+                ra, rb = reaching_term_pair(a, b, rp)
+                assert ra == pytest.approx(reaching_term(a, rp), rel=1e-13, abs=0.0)
+                assert rb == pytest.approx(reaching_term(b, rp), rel=1e-13, abs=0.0)

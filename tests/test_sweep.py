@@ -87,10 +87,8 @@ def test_sweep_rows_reproduce_single_runs(scenario, tmp_path):
     assert (tmp_path / "s" / "convergence_time.png").exists() or "no finite values" in text
 
 
-def test_default_fast_sweep_is_within_tolerance_of_exact(scenario, tmp_path):
+def test_default_fast_sweep_equals_exact_sweep(scenario, tmp_path):
     import json
-
-    from ddmr.sim.batch import within_fast_tolerance
 
     fast_plan = _plan(scenario)
     assert fast_plan.mode == "fast"
@@ -99,9 +97,8 @@ def test_default_fast_sweep_is_within_tolerance_of_exact(scenario, tmp_path):
               figures=False)
     fast = pq.read_table(tmp_path / "f" / "runs.parquet").to_pandas()
     exact = pq.read_table(tmp_path / "e" / "runs.parquet").to_pandas()
-    f = fast[list(METRIC_NAMES)].to_numpy(dtype=float)
-    e = exact[list(METRIC_NAMES)].to_numpy(dtype=float)
-    assert within_fast_tolerance(f, e).all() and not np.array_equal(f, e)
+    np.testing.assert_array_equal(fast[list(METRIC_NAMES)].to_numpy(dtype=float),
+                                  exact[list(METRIC_NAMES)].to_numpy(dtype=float))
     assert json.loads((tmp_path / "f" / "sweep.json").read_text())["mode"] == "fast"
 
 

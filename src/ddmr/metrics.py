@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from ddmr.control.surfaces import sign
+from ddmr.model.kinematics import wrap_angle
 from ddmr.sim.results import SimResult
 
 __all__ = [
@@ -107,9 +108,11 @@ def metrics_init():
 @njit(cache=True, inline="always")
 def tracking_error_sample(x, y, theta, x_d, y_d, theta_d):
     """(position error [m], heading error [rad]) of one sample: |(x, y) − (x_d, y_d)| and
-    |wrap(θ_d − θ)|, wrap into (−π, π]."""
-    return (np.hypot(x_d - x, y_d - y),
-            abs(np.mod(theta_d - theta + np.pi, 2.0 * np.pi) - np.pi))
+    |wrap(θ_d − θ)|, wrap into (−π, π] (``kinematics.wrap_angle``). Written with √ and floor
+    so that a loop over the fast mode's lanes vectorises it."""
+    dx = x_d - x
+    dy = y_d - y
+    return math.sqrt(dx * dx + dy * dy), abs(wrap_angle(theta_d - theta))
 
 
 @njit(cache=True)

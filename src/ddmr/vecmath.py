@@ -141,3 +141,100 @@ else:
         """buf[dst + i] = buf[base + i] ** buf[exponent + i]."""
         for i in range(n):
             buf[dst + i] = _pow(buf[base + i], buf[exponent + i])
+
+
+# --- a few independent values of one run at once ----------------------------------------------
+# The single-run kernel evaluates, per control step, four exps and two powers for the outer
+# law's two surfaces, the same for the two wheels' surfaces, pairs of logs, tanhs and exps in the
+# reaching law, and cos/sin of the heading. These intrinsics pack such independent arguments
+# into one call of the *same* libmvec variant the lanes use (the unused lanes repeat the first
+# value) and return a tuple, so a run gets the same transcendental values on either path: the
+# fast mode's lanes then reproduce exact mode bit for bit.
+
+def _packed_intrinsic(name: str, n_values: int, n_args: int):
+    """f(v₁ … v_n [, w₁ … w_n]) -> n_values results of libmvec's ``name`` (WIDTH lanes)."""
+    from llvmlite import ir
+    from numba.core import cgutils, types
+    from numba.extending import intrinsic
+
+    symbol = f"_ZGV{_ISA}N{WIDTH}{'v' * n_args}_{name}"
+
+    def signature_and_codegen():
+        sig = types.UniTuple(types.float64, n_values)(*([types.float64] * (n_values * n_args)))
+
+        def codegen(context, builder, signature, llargs):
+            vty = ir.VectorType(ir.DoubleType(), WIDTH)
+            vectors = []
+            for j in range(n_args):
+                vec = ir.Constant(vty, ir.Undefined)
+                for lane in range(WIDTH):
+                    value = llargs[j * n_values + (lane if lane < n_values else 0)]
+                    vec = builder.insert_element(vec, value, ir.Constant(ir.IntType(32), lane))
+                vectors.append(vec)
+            fn = cgutils.get_or_insert_function(builder.module,
+                                                ir.FunctionType(vty, [vty] * n_args), symbol)
+            out = builder.call(fn, vectors)
+            results = [builder.extract_element(out, ir.Constant(ir.IntType(32), lane))
+                       for lane in range(n_values)]
+            return context.make_tuple(builder, signature.return_type, results)
+
+        return sig, codegen
+
+    n = n_values * n_args
+    if n == 1:
+        def typer1(typingctx, a):
+            return signature_and_codegen()
+        return intrinsic(typer1)
+    if n == 2:
+        def typer2(typingctx, a, b):
+            return signature_and_codegen()
+        return intrinsic(typer2)
+
+    def typer4(typingctx, a, b, c, d):
+        return signature_and_codegen()
+    return intrinsic(typer4)
+
+
+if WIDTH > 1:
+    exp4 = _packed_intrinsic("exp", 4, 1)
+    exp2 = _packed_intrinsic("exp", 2, 1)
+    log2 = _packed_intrinsic("log", 2, 1)
+    tanh2 = _packed_intrinsic("tanh", 2, 1)
+    pow2 = _packed_intrinsic("pow", 2, 2)
+    _cos1 = _packed_intrinsic("cos", 1, 1)
+    _sin1 = _packed_intrinsic("sin", 1, 1)
+
+    @njit(inline="always")
+    def cos_sin(x):
+        """(cos x, sin x) from the lanes' vector functions."""
+        return _cos1(x)[0], _sin1(x)[0]
+else:
+    @njit(inline="always")
+    def exp4(a, b, c, d):
+        """(e^a, e^b, e^c, e^d)."""
+        return math.exp(a), math.exp(b), math.exp(c), math.exp(d)
+
+    @njit(inline="always")
+    def exp2(a, b):
+        """(e^a, e^b)."""
+        return math.exp(a), math.exp(b)
+
+    @njit(inline="always")
+    def log2(a, b):
+        """(log a, log b), −inf at 0."""
+        return _log(a), _log(b)
+
+    @njit(inline="always")
+    def tanh2(a, b):
+        """(tanh a, tanh b)."""
+        return math.tanh(a), math.tanh(b)
+
+    @njit(inline="always")
+    def pow2(a, b, x, y):
+        """(a^x, b^y)."""
+        return _pow(a, x), _pow(b, y)
+
+    @njit(inline="always")
+    def cos_sin(x):
+        """(cos x, sin x)."""
+        return math.cos(x), math.sin(x)

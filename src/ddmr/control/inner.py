@@ -19,8 +19,8 @@ from ddmr.control.inner_baselines import (PID_STATE, ST_STATE, backstepping_acce
                                          gft_exp_acceleration, ntsmc_acceleration, pid_torque,
                                          smc_acceleration, super_twisting_acceleration,
                                          tsmc_acceleration)
-from ddmr.control.reaching import reaching_term
-from ddmr.control.surfaces import gft_and_derivative
+from ddmr.control.reaching import reaching_term, reaching_term_pair
+from ddmr.control.surfaces import gft_and_derivative, gft_and_derivative_pair
 from ddmr.model.dynamics import coriolis_torque, mass_times
 
 __all__ = ["INNER_GFTSMC_QR", "INNER_PID", "INNER_COMPUTED_TORQUE", "INNER_SMC", "INNER_TSMC",
@@ -93,8 +93,13 @@ def inner_command(kind, ip, Pn, e_r, e_l, e_r_dot, e_l_dot, acc_rd, acc_ld,
     if kind == INNER_GFTSMC_QR:
         sp = ip[0:6]
         rp = ip[6:15]
-        u_r, s_r, g_r = gftsmc_qr_acceleration(e_r, e_r_dot, acc_rd, sp, rp, floor, variant)
-        u_l, s_l, g_l = gftsmc_qr_acceleration(e_l, e_l_dot, acc_ld, sp, rp, floor, variant)
+        # both wheels at once (``gftsmc_qr_acceleration`` per wheel, its calls packed)
+        (gr, gpr, gur), (gl, gpl, gul) = gft_and_derivative_pair(e_r, e_l, sp, floor)
+        s_r = e_r_dot + gr
+        s_l = e_l_dot + gl
+        reach_r, reach_l = reaching_term_pair(s_r, s_l, rp)
+        u_r, g_r = gftsmc_qr_combine(e_r_dot, acc_rd, gr, gpr, gur, reach_r, variant)
+        u_l, g_l = gftsmc_qr_combine(e_l_dot, acc_ld, gl, gpl, gul, reach_l, variant)
     elif kind == INNER_COMPUTED_TORQUE:
         u_r = acc_rd + ip[1] * e_r_dot + ip[0] * e_r
         u_l = acc_ld + ip[1] * e_l_dot + ip[0] * e_l

@@ -15,8 +15,9 @@ import math
 from numba import njit
 
 from ddmr.control.outer_baselines import gftsm_any_law, kanayama_law, smc_outer_law
-from ddmr.control.surfaces import gft
+from ddmr.control.surfaces import gft_pair
 from ddmr.model.kinematics import wrap_angle
+from ddmr.vecmath import cos_sin
 
 __all__ = ["OUTER_THESIS", "OUTER_KANAYAMA", "OUTER_SMC", "OUTER_GFTSM_ANY", "OUTER_LAWS", "posture_error", "posture_error_trig",
            "posture_error_from_trig", "thesis_outer_law", "thesis_outer_combine", "outer_command",
@@ -54,15 +55,14 @@ def posture_error_trig(x, y, theta, x_d, y_d, theta_d, cos_d, sin_d):
     """``posture_error`` plus (cos θ_e, sin θ_e), from cos θ_d, sin θ_d of the reference's
     direction of motion by angle subtraction: the laws need both and this saves two library
     trigonometric calls per control step."""
-    return posture_error_from_trig(x, y, theta, math.cos(theta), math.sin(theta), x_d, y_d,
-                                   theta_d, cos_d, sin_d)
+    c, s = cos_sin(theta)
+    return posture_error_from_trig(x, y, theta, c, s, x_d, y_d, theta_d, cos_d, sin_d)
 
 
 @njit(cache=True, inline="always")
 def thesis_outer_law(x_e, y_e, theta_e, v_d, omega_d, sp_rot, sp_trans):
     """(v_c [m/s], ω_c [rad/s], G_trans(z), G_rot(θ_e)) of eq 4.18."""
-    g_trans = gft(x_e - y_e, sp_trans)
-    g_rot = gft(theta_e, sp_rot)
+    g_trans, g_rot = gft_pair(x_e - y_e, sp_trans, theta_e, sp_rot)
     v_c, omega_c = thesis_outer_combine(x_e, y_e, v_d, omega_d, g_trans, g_rot)
     return v_c, omega_c, g_trans, g_rot
 

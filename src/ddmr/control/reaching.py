@@ -17,9 +17,11 @@ import numpy as np
 from numba import njit
 
 from ddmr.control.surfaces import sign
+from ddmr.vecmath import exp2, log2, tanh2
 
 __all__ = ["REACHING_FIELDS", "reaching_exponents", "reaching_term", "reaching_vector",
-           "reaching_log_arguments", "reaching_exponents_from", "reaching_from_powers"]
+           "reaching_log_arguments", "reaching_exponents_from", "reaching_from_powers",
+           "reaching_term_pair"]
 
 REACHING_FIELDS = ("k1", "k2", "f0", "f1", "f2", "rho", "lam", "rho_max", "sigma")
 
@@ -102,3 +104,41 @@ def reaching_term(s, rp):
     g1, g2 = _exponents(u, log_u, rp)
     power2 = u if g2 == 1.0 else math.exp(g2 * log_u)
     return reaching_from_powers(s, u, g2, math.exp(g1 * log_u), power2, rp)
+
+
+_TANH_ARG_MAX = 40.0  # tanh(40) = 1.0 in float64: a larger argument changes nothing
+
+
+@njit(cache=True, inline="always")
+def _clamp_power_argument(log_p):
+    return min(max(log_p, TANH_POWER_LOW), TANH_POWER_HIGH)
+
+
+@njit(cache=True, inline="always")
+def reaching_term_pair(s1, s2, rp):
+    """(R(s₁), R(s₂)): ``reaching_term`` for the two wheels, with each pair of logs, tanhs and
+    exps packed into one vector call (``ddmr.vecmath``). tanh(exp(log_p)) is evaluated only
+    when one of the two log_p lies between the saturated regimes."""
+    u1 = abs(s1)
+    u2 = abs(s2)
+    log1, log2_ = log2(u1, u2)
+    lp1, lam1 = reaching_log_arguments(u1, log1, rp)
+    lp2, lam2 = reaching_log_arguments(u2, log2_, rp)
+    if (not (lp1 > TANH_POWER_HIGH or lp1 < TANH_POWER_LOW)
+            or not (lp2 > TANH_POWER_HIGH or lp2 < TANH_POWER_LOW)):
+        ep1, ep2 = exp2(_clamp_power_argument(lp1), _clamp_power_argument(lp2))
+        tp1, tp2 = tanh2(ep1, ep2)
+    else:
+        tp1 = 0.0
+        tp2 = 0.0
+    tl1, tl2 = tanh2(min(lam1, _TANH_ARG_MAX), min(lam2, _TANH_ARG_MAX))
+    g11, g21 = reaching_exponents_from(u1, lp1, tp1, tl1, rp)
+    g12, g22 = reaching_exponents_from(u2, lp2, tp2, tl2, rp)
+    pa1, pa2 = exp2(g11 * log1, g12 * log2_)
+    if g21 != 1.0 or g22 != 1.0:
+        pb1, pb2 = exp2(g21 * log1, g22 * log2_)
+    else:
+        pb1 = u1
+        pb2 = u2
+    return (reaching_from_powers(s1, u1, g21, pa1, pb1, rp),
+            reaching_from_powers(s2, u2, g22, pa2, pb2, rp))

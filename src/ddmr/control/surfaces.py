@@ -17,9 +17,12 @@ import math
 import numpy as np
 from numba import njit
 
+from ddmr.vecmath import exp4, pow2
+
 __all__ = ["SURFACE_FIELDS", "logistic", "logistic_from_exp", "sign", "gft", "gft_derivative",
            "gft_and_derivative", "gft_arguments", "gft_from_parts",
-           "gft_and_derivative_from_parts", "surface_vector"]
+           "gft_and_derivative_from_parts", "gft_pair", "gft_and_derivative_pair",
+           "surface_vector"]
 
 SURFACE_FIELDS = ("alpha", "beta", "eta1", "eta2", "epsilon", "delta")
 
@@ -119,3 +122,29 @@ def gft_derivative(x, sp, floor):
     """(G′(x), guard_acted); see ``gft_and_derivative``."""
     _, derivative, guarded = gft_and_derivative(x, sp, floor)
     return derivative, guarded
+
+
+@njit(cache=True, inline="always")
+def gft_pair(x1, sp1, x2, sp2):
+    """(G(x₁) for surface sp1, G(x₂) for surface sp2): ``gft`` twice, with the four exps and the
+    two powers packed into one vector call each (``ddmr.vecmath.exp4``, ``pow2``)."""
+    u1, a1, b1 = gft_arguments(x1, sp1)
+    u2, a2, b2 = gft_arguments(x2, sp2)
+    e1a, e1b, e2a, e2b = exp4(-abs(a1), -abs(b1), -abs(a2), -abs(b2))
+    p1, p2 = pow2(u1, u2, sp1[5], sp2[5])
+    return (gft_from_parts(x1, a1, e1a, b1, e1b, p1, sp1),
+            gft_from_parts(x2, a2, e2a, b2, e2b, p2, sp2))
+
+
+@njit(cache=True, inline="always")
+def gft_and_derivative_pair(x1, x2, sp, floor):
+    """``gft_and_derivative`` at x₁ and x₂ on one surface (the two wheels), packed like
+    ``gft_pair``; returns ((G, G′, guarded) at x₁, the same at x₂)."""
+    u1, a1, b1 = gft_arguments(x1, sp)
+    u2, a2, b2 = gft_arguments(x2, sp)
+    delta = sp[5]
+    e1a, e1b, e2a, e2b = exp4(-abs(a1), -abs(b1), -abs(a2), -abs(b2))
+    p1, p2 = pow2(u1, u2, delta, delta)
+    guard_power = delta * floor ** (delta - 1.0) if (u1 < floor or u2 < floor) else 0.0
+    return (gft_and_derivative_from_parts(x1, u1, a1, e1a, b1, e1b, p1, sp, floor, guard_power),
+            gft_and_derivative_from_parts(x2, u2, a2, e2a, b2, e2b, p2, sp, floor, guard_power))

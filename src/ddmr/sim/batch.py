@@ -22,16 +22,13 @@ Modes
     Runs of the thesis cascade (outer ``thesis-gftsm``, inner ``gftsmc-qr``) that share the time
     axis, the reference and the matched uncertainty are advanced together as SIMD lanes by
     ``ddmr.sim.lanes`` (structure-of-arrays, time-only terms once per step for all lanes,
-    transcendental functions from libmvec). Its metrics agree with exact mode within
-    ``FAST_TOLERANCE`` (per metric: relative, absolute; ``within_fast_tolerance``): the sliding
-    loop amplifies last-bit differences up to its chattering level, so counts and chattering
-    measures get 1 %, integrals and final errors 0.1 %, peaks 1e-6, for every run that tracks
-    (exact final position error below ``FAST_TRACKING_LIMIT``; a run that loses the reference is
-    lost in both modes, with metrics of the same size but not within the table). ``tests/test_lanes.py``
-    checks that, and that a run's fast-mode numbers do not depend on the other runs of the
-    batch or on the thread count. Every other run, and every run when
+    transcendental functions from libmvec for 8 lanes per call), about 5× the throughput. The
+    stated tolerance against exact mode is ``FAST_RTOL = FAST_ATOL = 0``: both paths take their
+    transcendental values from the same vector functions and do the same arithmetic, so the
+    metrics are equal bit for bit (``tests/test_lanes.py``), and so is a run's result whatever
+    the other runs of the batch or the thread count. Every other run, and every run when
     ``traces`` are asked for, takes the exact loop (with ρ(t) computed once per block, which is
-    exact).
+    exact too).
 
 Memory: inputs are built and simulated in blocks of ``block`` runs, so the peak memory of a
 metrics-only batch is a block's inputs plus ``len(METRIC_NAMES)`` floats per run.
@@ -64,12 +61,12 @@ from ddmr.sim import lanes
 from ddmr.sim.engine import advance_period, external_torque, first_bad_signal, matched_term
 from ddmr.sim.setup import KernelInputs, build_inputs
 
-__all__ = ["BatchResult", "simulate_batch", "scenario_for", "MODES", "FAST_TOLERANCE",
-           "FAST_TRACKING_LIMIT", "within_fast_tolerance", "TRACE_SIGNALS"]
+__all__ = ["BatchResult", "simulate_batch", "scenario_for", "MODES", "FAST_RTOL", "FAST_ATOL",
+           "TRACE_SIGNALS"]
 
 MODES = ("exact", "fast")
-FAST_TOLERANCE = lanes.FAST_TOLERANCE  # metric -> (rtol, atol) of fast mode against exact mode
-FAST_TRACKING_LIMIT = lanes.FAST_TRACKING_LIMIT  # [m] FAST_TOLERANCE is stated for runs that track
+FAST_RTOL = 0.0  # fast mode's stated tolerance against exact mode: it is bit-exact
+FAST_ATOL = 0.0
 TRACE_SIGNALS = ("states", "tau", "tau_ext", "reports")
 _DEFAULT_BLOCK = {"exact": 128, "fast": 4 * lanes.LANES}
 
@@ -564,18 +561,6 @@ def simulate_batch(scenario: Scenario, variations: Sequence[Mapping[str, Any]] |
 
 
 _NO_TABLE = np.zeros((0, 1, 3))
-
-
-def within_fast_tolerance(fast: np.ndarray, exact: np.ndarray,
-                          names: Sequence[str] = METRIC_NAMES) -> np.ndarray:
-    """Boolean array (shape of ``exact``): is each fast-mode metric within ``FAST_TOLERANCE``
-    of its exact-mode value (NaN matching NaN)? Columns follow ``names``."""
-    rtol = np.array([FAST_TOLERANCE[n][0] for n in names])
-    atol = np.array([FAST_TOLERANCE[n][1] for n in names])
-    both_nan = np.isnan(fast) & np.isnan(exact)
-    with np.errstate(invalid="ignore"):
-        close = np.abs(fast - exact) <= atol + rtol * np.abs(exact)
-    return both_nan | close
 
 
 def _call_parallel(kernel, n_threads: int, args: tuple) -> None:

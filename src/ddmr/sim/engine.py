@@ -17,6 +17,7 @@ from numba import njit
 
 from ddmr.control.cascade import N_CONTROLLER_STATE, controller_step
 from ddmr.model.dynamics import N_STATE, sincos_shift, sincos_shift_series, state_rates
+from ddmr.vecmath import cos_sin
 
 __all__ = ["STATE_LIMIT", "run_kernel", "external_torque", "rk4_step", "rk4_increments",
            "advance_period",
@@ -93,9 +94,9 @@ def rk4_step(P, X, tau_r, tau_l, rho_r0, rho_l0, rho_rh, rho_lh, rho_r1, rho_l1,
     (``sincos_shift``). Positions and wheel angles do not feed back into the rates, so each stage
     needs only θ and the wheel speeds.
     """
-    th = X[2]
-    inc = rk4_increments(P, math.cos(th), math.sin(th), X[5], X[6], tau_r, tau_l, rho_r0, rho_l0,
-                         rho_rh, rho_lh, rho_r1, rho_l1, h, False)
+    c1, s1 = cos_sin(X[2])  # the lanes' vector functions, so both paths agree bit for bit
+    inc = rk4_increments(P, c1, s1, X[5], X[6], tau_r, tau_l, rho_r0, rho_l0, rho_rh, rho_lh,
+                         rho_r1, rho_l1, h, False)
     for i in range(N_STATE):
         X[i] += inc[i]
 

@@ -14,10 +14,13 @@ The arithmetic is not restated here: every loop calls the pieces of the single-r
 ``gft_and_derivative_from_parts``, the reaching-law stages, ``gftsmc_qr_combine``,
 ``computed_torque``, ``wheel_reference_update``, ``fill_report``, ``rk4_increments``,
 ``metrics_update``) on a lane's values, passed as scalars and tuples (an array view per lane
-would cost a reference count and keep LLVM from vectorising the loop). What differs from exact
-mode is only libmvec's sin, cos, exp, log, tanh and pow (≤ 4 ulp) in place of the scalar libm
-calls, on clamped arguments where the tanh terms saturate; ``FAST_TOLERANCE`` states the
-resulting tolerance per metric, checked in ``tests/test_lanes.py``.
+would cost a reference count and keep LLVM from vectorising the loop).
+
+The lanes reproduce exact mode bit for bit: every transcendental value comes from the same
+libmvec variant on both paths (the single-run code packs its independent calls into it,
+``ddmr.vecmath.exp4`` …), the arithmetic is the same IEEE operations in the same order (no
+fast-math), and where the lanes clamp an argument (tanh of a saturated term) the result is
+decided without it, as in the single-run code. ``tests/test_lanes.py`` checks the equality.
 
 Only the thesis cascade (outer ``thesis-gftsm``, inner ``gftsmc-qr``, either variant) has lanes;
 ``ddmr.sim.batch`` sends every other run to the exact per-run loop.
@@ -39,43 +42,18 @@ from ddmr.control.outer import (posture_error_from_trig, thesis_outer_combine,
 from ddmr.control.reaching import (TANH_POWER_HIGH, TANH_POWER_LOW, reaching_exponents_from,
                                    reaching_from_powers, reaching_log_arguments)
 from ddmr.control.surfaces import gft_and_derivative_from_parts, gft_arguments, gft_from_parts
-from ddmr.metrics import N_ACC, metrics_finalize_into, metrics_init, metrics_step
-from ddmr.model.kinematics import wrap_angle
+from ddmr.metrics import (N_ACC, metrics_finalize_into, metrics_init, metrics_step,
+                          tracking_error_sample)
 from ddmr.model.dynamics import N_STATE, SERIES_SHIFT_LIMIT
 from ddmr.params import N_PARAMS
 from ddmr.sim.engine import (STATE_LIMIT, external_torque, first_bad_signal, matched_term,
                              rk4_increments, rk4_step)
 from ddmr.vecmath import WIDTH, vcos, vexp, vlog, vpow, vsin, vtanh
 
-__all__ = ["LANES", "FAST_TOLERANCE", "FAST_TRACKING_LIMIT", "run_lane_groups", "run_lane_groups_serial",
+__all__ = ["LANES", "run_lane_groups", "run_lane_groups_serial",
            "pack_group_inputs"]
 
 LANES = 64  # runs per lane group: a multiple of vecmath.WIDTH; one group's buffer is ~95 kB
-# Fast mode against exact mode, per metric: |fast − exact| ≤ atol + rtol |exact|. The sliding
-# loop amplifies last-bit differences up to the size of its chattering, so the bounds are set by
-# what that does to each kind of metric: about 10× the largest differences measured over 320
-# ten-second runs (5 scenario families × 64 random starts and robots; docs/performance.md).
-# It holds for runs that track (exact final position error below FAST_TRACKING_LIMIT). A run that
-# loses the reference (e.g. a saturated run that winds up) is as sensitive to its own last bits
-# as to fast mode: fast mode loses the same runs, with metrics of the same size, not within this
-# table.
-FAST_TRACKING_LIMIT = 0.1  # [m]
-FAST_TOLERANCE = {
-    "duration": (0.0, 0.0),
-    "final_position_error": (1e-3, 1e-6), "final_heading_error": (1e-3, 1e-6),
-    "time_position_within": (0.0, 2e-3), "time_heading_within": (0.0, 2e-3),
-    "iae_position": (1e-3, 1e-9), "ise_position": (1e-3, 1e-9), "itae_position": (1e-3, 1e-9),
-    "rms_position_error": (1e-3, 1e-9),
-    "peak_tau_r": (1e-6, 1e-9), "peak_tau_l": (1e-6, 1e-9),
-    "peak_tau_r_after_first": (1e-6, 1e-9), "peak_tau_l_after_first": (1e-6, 1e-9),
-    "rms_tau_r": (1e-3, 1e-9), "rms_tau_l": (1e-3, 1e-9),
-    "energy_r": (1e-3, 1e-9), "energy_l": (1e-3, 1e-9), "energy": (1e-3, 1e-9),
-    "chattering_r": (1e-2, 1e-6), "chattering_l": (1e-2, 1e-6),
-    "chattering_r_after_first": (1e-2, 1e-6), "chattering_l_after_first": (1e-2, 1e-6),
-    "switching_rate_r": (1e-2, 1e-6), "switching_rate_l": (1e-2, 1e-6),
-    "reaching_time_r": (0.0, 2e-3), "reaching_time_l": (0.0, 2e-3),
-    "guard_count": (1e-2, 2.0),
-}
 N_REPORT = len(REPORT_NAMES[CASCADE])
 _TANH_ARG_MAX = 40.0  # tanh(40) = 1.0 in float64: larger arguments change nothing
 
@@ -144,15 +122,6 @@ def _accumulator_at(W, i):
             W[b + 21 * L], W[b + 22 * L], W[b + 23 * L], W[b + 24 * L], W[b + 25 * L],
             W[b + 26 * L], W[b + 27 * L], W[b + 28 * L], W[b + 29 * L], W[b + 30 * L],
             W[b + 31 * L], W[b + 32 * L], W[b + 33 * L])
-
-
-@njit(cache=True, inline="always")
-def _tracking_error(x, y, theta, x_d, y_d, theta_d):
-    """``metrics.tracking_error_sample`` in a form that vectorises: √(Δx² + Δy²) for hypot and
-    the floor-based ``wrap_angle`` for the modulo (equal up to rounding)."""
-    dx = x_d - x
-    dy = y_d - y
-    return math.sqrt(dx * dx + dy * dy), abs(wrap_angle(theta_d - theta))
 
 
 @njit(cache=True, inline="always")
@@ -319,6 +288,9 @@ def _run_group(W, T, substeps, n_steps, ref_kind, refp, matched, ext_samples, ex
     x_col = np.empty(N_STATE)
     p_col = np.empty(N_PARAMS)
     has_ext = ext_samples.shape[2] > 0
+    for i in range(L):  # δ floor^{δ−1} with the same libm pow as gft_and_derivative_pair
+        delta = W[_IP + 5 * L + i]
+        W[_GPOW + i] = delta * W[_CFG + CFG_GUARD_FLOOR * L + i] ** (delta - 1.0)
     work = np.zeros(8)
     h = T / substeps
     half = 0.5 * h
@@ -451,7 +423,7 @@ def _run_group(W, T, substeps, n_steps, ref_kind, refp, matched, ext_samples, ex
                     out_bad[i] = bad
         # --- metrics of the runs still going
         for i in range(L):
-            pos, head = _tracking_error(W[_X + i], W[_X + L + i], W[_X + 2 * L + i], x_d, y_d,
+            pos, head = tracking_error_sample(W[_X + i], W[_X + L + i], W[_X + 2 * L + i], x_d, y_d,
                                         theta_d)
             old = _accumulator_at(W, i)
             new = metrics_step(old, k, t, T, pos, head, W[_TAU_R + i], W[_TAU_L + i],
@@ -529,9 +501,6 @@ def pack_group_inputs(P, Pn, X0, op, ip, cfg) -> np.ndarray:
     for offset, values in blocks:
         rows = values[pad].reshape(groups, L, -1).transpose(0, 2, 1)
         W[:, offset // L:offset // L + rows.shape[1], :] = rows
-    delta = ip[pad, 5].reshape(groups, L)
-    floor = cfg[pad, CFG_GUARD_FLOOR].reshape(groups, L)
-    W[:, _GPOW // L, :] = delta * floor ** (delta - 1.0)
     W[:, _ALIVE // L, :] = 1.0
     W[:, _ACC // L:_ACC // L + N_ACC, :] = metrics_init()[None, :, None]
     return W.reshape(groups, N_ROWS * L)
