@@ -202,16 +202,16 @@ FAST_FAMILIES = (("thesis-circle", ()), ("thesis-circle-omega2", ()), ("thesis-d
 
 
 def bench_fast_agreement(n_runs: int) -> dict[str, dict]:
-    """Largest |fast − exact| per metric over random starts and robots in five scenario
-    families (what ``FAST_TOLERANCE`` is stated on), for the runs that track."""
+    """Fast mode against exact mode over random starts and robots in five scenario families:
+    how many runs agree bit for bit, and the largest difference per metric."""
     from ddmr.metrics import METRIC_NAMES
     from ddmr.scenarios import load_scenario
-    from ddmr.sim.batch import FAST_TOLERANCE, FAST_TRACKING_LIMIT, simulate_batch
+    from ddmr.sim.batch import simulate_batch
 
     rng = np.random.default_rng(11)
-    worst = {m: [0.0, 0.0] for m in METRIC_NAMES}
+    worst = dict.fromkeys(METRIC_NAMES, 0.0)
+    identical = 0
     lost = 0
-    same_lost = True
     for name, extra in FAST_FAMILIES:
         sc = load_scenario(name, list(extra))
         variations = [{"initial.x": float(rng.uniform(-1.0, 2.0)),
@@ -223,25 +223,18 @@ def bench_fast_agreement(n_runs: int) -> dict[str, dict]:
                       for i in range(n_runs)]
         exact = simulate_batch(sc, variations)
         fast = simulate_batch(sc, variations, mode="fast")
-        lost_e = exact.metric("final_position_error") >= FAST_TRACKING_LIMIT
-        lost_f = fast.metric("final_position_error") >= FAST_TRACKING_LIMIT
-        lost += int(lost_e.sum())
-        same_lost &= bool(np.array_equal(lost_e, lost_f))
+        lost += int(np.sum(exact.metric("final_position_error") >= 0.1))
+        same = [np.array_equal(a, b, equal_nan=True) and ra == rb
+                for a, b, ra, rb in zip(exact.metrics, fast.metrics, exact.rows, fast.rows)]
+        identical += sum(same)
+        with np.errstate(invalid="ignore"):
+            d = np.nan_to_num(np.abs(exact.metrics - fast.metrics), nan=0.0)
         for j, m in enumerate(METRIC_NAMES):
-            a = exact.metrics[~lost_e, j]
-            b = fast.metrics[~lost_e, j]
-            ok = ~np.isnan(a)
-            if ok.any():
-                d = np.abs(a[ok] - b[ok])
-                worst[m][0] = max(worst[m][0], float(d.max()))
-                worst[m][1] = max(worst[m][1], float(np.max(d / np.maximum(np.abs(a[ok]),
-                                                                           1e-300))))
+            worst[m] = max(worst[m], float(d[:, j].max()))
     return {"fast vs exact": {
-        "runs": n_runs * len(FAST_FAMILIES), "lost_runs": lost, "same_runs_lost": same_lost,
+        "runs": n_runs * len(FAST_FAMILIES), "identical_runs": identical, "lost_runs": lost,
         "families": [" ".join((name, *extra)) for name, extra in FAST_FAMILIES],
-        "max_abs": {m: w[0] for m, w in worst.items()},
-        "max_rel": {m: w[1] for m, w in worst.items()},
-        "tolerance": {m: list(FAST_TOLERANCE[m]) for m in METRIC_NAMES}}}
+        "max_abs": worst}}
 
 
 def bench_sweep(n: int, repeats: int, mode: str) -> dict[str, dict]:
@@ -314,7 +307,7 @@ quiet minutes): the plant's Coriolis
 torque is formed with the derived parameter k_c = c r/(2D), so no division sits on the chain
 of dependent operations from one RK4 stage to the next (the stages are latency-bound: each needs
 the previous stage's wheel speeds), and the outer/inner dispatch and the reference are inlined
-into the kernel. Absolute single-run times depend on the minute here (25-run medians of
+into the kernel; and the transcendental calls are packed (below). Absolute single-run times depend on the minute here (25-run medians of
 `simulate` between 5.9 and 8.6 ms within two hours, caveat (a)), so the benchmark also times an
 independent numba implementation of the same loop (`benchmarks/peers.py: numba_run`, the
 pure-Python peer compiled by numba: no traces, reports, divergence checks or result object)
@@ -338,12 +331,15 @@ doubles per AVX-512 instruction). numba has no SVML here (`numba -s`: "SVML stat
 the transcendental functions are called for 8 lanes at once from glibc's libmvec through numba
 intrinsics (`ddmr.vecmath`); the reference and ρ(t) are computed once per step for the group;
 sign and abs forms become selects. The loops call the single-run building blocks, split where
-they call a transcendental function, so there is one copy of each equation. fast-math is not
-used. CPU per run falls from 7–8 ms to about 1.2–1.4 ms: 1,300–1,600 runs/s on two cores
-from about a hundred runs on (the batch target is 1,000). Below that the fixed cost of whole
-64-lane groups dominates: a single run costs a 64-lane group, 67–81 ms, so use exact mode for a
-handful of runs. The agreement with exact mode is measured above; the
-stated tolerance is about 10× the largest difference seen.
+they call a transcendental function, so there is one copy of each equation, and the single-run
+code takes its transcendental values from the same libmvec functions (it packs its independent
+calls — four exps and two powers per pair of surfaces, pairs of logs, tanhs and exps in the
+reaching law — into one vector call each, which also made a single run ~8 % faster). No
+fast-math flag is used, so fast mode is not an approximation: it equals exact mode bit for bit
+(section above; stated tolerance 0). CPU per run falls from 7–8 ms to about 1.2–1.4 ms:
+1,300–1,600 runs/s on two cores from about a hundred runs on (the batch target is 1,000).
+Below that the fixed cost of whole 64-lane groups dominates: a single run costs a 64-lane
+group, 67–81 ms, so a handful of runs is faster in exact mode (same numbers).
 
 **Memory.** Metrics-only batches keep 27 metrics and two counters per run (232 B) plus one
 block's inputs (128 runs exact, 256 fast, with four 64-lane buffers of ~110 kB in fast mode), so
@@ -441,21 +437,17 @@ def render(results: dict, info: dict, command: str) -> str:
           "fixed part is one block's inputs and, in fast mode, its lane buffers; the growing "
           "part 27 metrics + 2 counters = 232 B per run)."]
     agree = results.get("fast vs exact")
-    if agree:
+    if agree and "identical_runs" in agree:
+        nonzero = {m: d for m, d in agree["max_abs"].items() if d != 0.0}
         L += ["", "## Fast mode against exact mode", "",
               f"{agree['runs']} ten-second runs from random starts (x, y ∈ [−1, 2] m, "
               "θ ∈ [−3, 3] rad) with random robots (m_c ∈ [5, 7.5] kg, a ∈ [0, 0.2] m) in five "
               "families: " + "; ".join(f"`{f}`" for f in agree["families"]) + ". "
-              f"{agree['lost_runs']} runs lose the reference (final error ≥ 0.1 m, all in the "
-              "saturated family, from torque-limit windup); fast mode loses "
-              f"{'the same' if agree['same_runs_lost'] else 'different'} runs. Largest "
-              "differences over the runs that track, against the stated tolerance "
-              "(`ddmr.sim.batch.FAST_TOLERANCE`, |fast − exact| ≤ atol + rtol·|exact|):", "",
-              "| metric | max abs difference | max rel difference | rtol | atol |",
-              "|---|---|---|---|---|"]
-        for m, d in agree["max_abs"].items():
-            rtol, atol = agree["tolerance"][m]
-            L.append(f"| {m} | {d:.2e} | {agree['max_rel'][m]:.2e} | {rtol:g} | {atol:g} |")
+              f"{agree['lost_runs']} of them lose the reference (final error ≥ 0.1 m). "
+              f"Runs whose metrics and sample count are identical in both modes: "
+              f"**{agree['identical_runs']} of {agree['runs']}**; largest difference of any "
+              "metric: " + (", ".join(f"{m} {d:.2e}" for m, d in nonzero.items())
+                            if nonzero else "0 (every metric)") + "."]
     L += ["", "## Sweeps and report commands", "",
           "| case | median wall | timed runs | runs/s | target |", "|---|---|---|---|---|"]
     for key, r in results.items():

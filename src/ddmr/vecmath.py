@@ -7,9 +7,11 @@ function loops over a numba intrinsic that loads ``WIDTH`` consecutive doubles, 
 SIMD variant (``_ZGVeN8v_exp`` on AVX-512, ``_ZGVdN4v_exp`` on AVX2) and stores the result.
 
 Accuracy: libmvec's functions are within 4 ulp of the correctly rounded result (glibc manual,
-"Known Maximum Errors in Math Functions"); ``tests/test_vecmath.py`` measures the distance to
+"Known Maximum Errors in Math Functions"); ``tests/test_lanes.py`` measures the distance to
 numba's scalar ``math`` functions. Each lane's result depends only on that lane's input, so a
-run's fast-mode numbers do not depend on which other runs share its block.
+run's fast-mode numbers do not depend on which other runs share its block; and the single-run
+kernel takes its values from the same functions (``exp4``, ``pow2``, ``cos_sin`` …), so both
+paths agree bit for bit.
 
 Without libmvec or without AVX2 (``WIDTH == 1``) the same functions are scalar loops over
 ``math``: slower, still correct. Lengths must be multiples of ``WIDTH``
