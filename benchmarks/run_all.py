@@ -226,7 +226,7 @@ def bench_fast_agreement(n_runs: int) -> dict[str, dict]:
         lost += int(np.sum(exact.metric("final_position_error") >= 0.1))
         same = [np.array_equal(a, b, equal_nan=True) and ra == rb
                 for a, b, ra, rb in zip(exact.metrics, fast.metrics, exact.rows, fast.rows)]
-        identical += sum(same)
+        identical += int(sum(same))
         with np.errstate(invalid="ignore"):
             d = np.nan_to_num(np.abs(exact.metrics - fast.metrics), nan=0.0)
         for j, m in enumerate(METRIC_NAMES):
@@ -301,21 +301,22 @@ TARGETS = {
 ANALYSIS = """## What the numbers say
 
 **Single run.** A 10 s `thesis-circle` run is 10,000 control steps, each with 4 RK4 substeps;
-about 3.4 ms of it is the controller, 2.2 ms the plant, the rest the sampling loop (checks,
-trace rows). Two changes made it ~10–15 % faster than the first version (7.0–7.4 ms medians in
-quiet minutes): the plant's Coriolis
-torque is formed with the derived parameter k_c = c r/(2D), so no division sits on the chain
-of dependent operations from one RK4 stage to the next (the stages are latency-bound: each needs
-the previous stage's wheel speeds), and the outer/inner dispatch and the reference are inlined
-into the kernel; and the transcendental calls are packed (below). Absolute single-run times depend on the minute here (25-run medians of
-`simulate` between 5.9 and 8.6 ms within two hours, caveat (a)), so the benchmark also times an
+about 55 % of it is the controller, 35 % the plant, the rest the sampling loop (checks, trace
+rows). Three changes made it ~15–20 % faster than the first version (7.0–7.4 ms medians in
+quiet minutes): the plant's Coriolis torque is formed with the derived parameter
+k_c = c r/(2D), so no division sits on the chain of dependent operations from one RK4 stage to
+the next (the stages are latency-bound: each needs the previous stage's wheel speeds); the
+outer/inner dispatch and the reference are inlined into the kernel; and the controller's
+independent transcendental calls are packed into one libmvec call each (below). In the run
+recorded above `simulate` takes 6.32 ms and `run_kernel` 6.04 ms against the 7 ms target.
+Absolute single-run times depend on the minute here (caveat (a)), so the benchmark also times an
 independent numba implementation of the same loop (`benchmarks/peers.py: numba_run`, the
 pure-Python peer compiled by numba: no traces, reports, divergence checks or result object)
-alternately with `simulate` in one process. In the run recorded above that loop took 6.75 ms —
-the figure issue 3 quotes for its independent numba implementation — and `simulate`
-7.14 ms, 1.06× the peer: against the 7 ms target (1.037× the reference) ddmr's user-facing run
-is about 2 % over, the bare kernel (`run_kernel`, ~5 % under `simulate`) about at it. The ratio
-to the pure-Python loop (54–82× in the runs of this table's history) moves with the machine too.
+alternately with `simulate` in one process: ddmr took 1.14× its time in the run above, and
+between 0.87× and 1.1× in separate A/B sessions — the framework's extra work per step (25 report
+channels, the divergence check, the trace rows) against a leaner controller. The pure-Python
+loop of the same equations is 63× slower than `simulate` here (54–82× over this session's
+runs), under the ≥ 80× the batch issue names: that peer takes 400 ms on this machine.
 
 **Exact batch.** `simulate_batch(mode="exact")` spreads runs over the cores with
 `numba.prange`; each run is the single-run loop, so throughput is cores / (CPU time per run):
