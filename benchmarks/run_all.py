@@ -313,7 +313,7 @@ Absolute single-run times depend on the minute here (caveat (a)), so the benchma
 independent numba implementation of the same loop (`benchmarks/peers.py: numba_run`, the
 pure-Python peer compiled by numba: no traces, reports, divergence checks or result object)
 alternately with `simulate` in one process: ddmr took 1.14× its time in the run above, and
-between 0.87× and 1.1× in separate A/B sessions — the framework's extra work per step (25 report
+between 0.87× and 1.04× in separate A/B sessions — the framework's extra work per step (25 report
 channels, the divergence check, the trace rows) against a leaner controller. The pure-Python
 loop of the same equations is 63× slower than `simulate` here (54–82× over this session's
 runs), under the ≥ 80× the batch issue names: that peer takes 400 ms on this machine.
