@@ -339,8 +339,8 @@ reaching law — into one vector call each, which also made a single run ~8 % fa
 fast-math flag is used, so fast mode is not an approximation: it equals exact mode bit for bit
 (section above; stated tolerance 0). CPU per run falls from 7–8 ms to about 1.2–1.4 ms:
 1,300–1,600 runs/s on two cores from about a hundred runs on (the batch target is 1,000).
-Below that the fixed cost of whole 64-lane groups dominates: a single run costs a 64-lane
-group, 67–81 ms, so a handful of runs is faster in exact mode (same numbers).
+A 64-lane group costs about as much as ten single runs, so fewer than 12 runs sharing a group
+take the per-run loop instead (the same numbers either way).
 
 **Memory.** Metrics-only batches keep 27 metrics and two counters per run (232 B) plus one
 block's inputs (128 runs exact, 256 fast, with four 64-lane buffers of ~110 kB in fast mode), so

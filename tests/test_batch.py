@@ -125,8 +125,9 @@ def test_diverged_run_is_flagged_like_simulate():
 def test_fast_mode_within_stated_tolerance(nominal_fixed, variations):
     """The disturbed thesis runs take the lanes in fast mode; the stated tolerance is zero
     (tests/test_lanes.py covers more cases)."""
-    exact = simulate_batch(nominal_fixed, variations, workers=2)
-    fast = simulate_batch(nominal_fixed, variations, mode="fast", workers=2)
+    many = variations * 2  # 12 runs: enough to fill a lane group (fewer take the per-run loop)
+    exact = simulate_batch(nominal_fixed, many, workers=2)
+    fast = simulate_batch(nominal_fixed, many, mode="fast", workers=2)
     assert fast.mode == "fast"
     assert FAST_RTOL == 0.0 and FAST_ATOL == 0.0
     np.testing.assert_array_equal(fast.metrics, exact.metrics)

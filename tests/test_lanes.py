@@ -135,14 +135,15 @@ def test_fast_mode_equals_exact_mode(scenario, extra, lane_runs):
     _assert_identical(fast, exact)
 
 
-def test_fast_turns_take_the_exact_rk4_step():
+def test_fast_turns_take_the_exact_rk4_step(lane_runs):
     """A spinning start with one RK4 substep per period makes the angle-addition shift
     h θ̇ / 2 exceed SERIES_SHIFT_LIMIT: those lane steps are redone with the exact step."""
     sc = load_scenario("thesis-circle", ["sim.t_final=0.5", "sim.substeps=1",
                                          "initial.phi_r_dot=400", "initial.phi_l_dot=-400"])
     assert 0.5 * sc.sim.control_period * sc.robot.r * 800.0 / (2 * sc.robot.D) > 0.01
-    exact = simulate_batch(sc, 3, workers=1)
-    fast = simulate_batch(sc, 3, mode="fast", workers=1)
+    exact = simulate_batch(sc, 12, workers=1)
+    fast = simulate_batch(sc, 12, mode="fast", workers=1)
+    assert lane_runs[0] == LANES
     _assert_identical(fast, exact)
 
 
@@ -155,7 +156,7 @@ def test_a_runs_fast_numbers_do_not_depend_on_its_batch_or_threads():
     order = np.random.default_rng(0).permutation(len(variations))
     shuffled = simulate_batch(sc, [variations[j] for j in order], mode="fast", workers=2)
     np.testing.assert_array_equal(shuffled.metrics, together.metrics[order])
-    for j in (0, LANES + 4):
+    for j in (0, LANES + 4):  # alone, a run takes the per-run loop: the same numbers
         alone = simulate_batch(sc, [variations[j]], mode="fast", workers=1)
         np.testing.assert_array_equal(alone.metrics[0], together.metrics[j])
 
@@ -167,24 +168,30 @@ def test_mixed_batch_keeps_order_and_sends_other_controllers_to_the_exact_loop(l
     exact = simulate_batch(sc, variations, workers=2)
     fast = simulate_batch(sc, variations, mode="fast", workers=2)
     _assert_identical(fast, exact)
-    # two lane groups (Ω = 1 and Ω = 2), 64 lanes each; the Kanayama+PID run took the exact loop
-    assert lane_runs[0] == 2 * LANES
+    # groups this small take the per-run loop (the same numbers, faster)
+    assert lane_runs[0] == 0
+    many = [{"initial.x": 0.01 * i} for i in range(12)] + variations
+    fast = simulate_batch(sc, many, mode="fast", workers=2)
+    np.testing.assert_array_equal(fast.metrics, simulate_batch(sc, many, workers=2).metrics)
+    # 13 runs at Ω = 1 share a lane group (64 lanes); the two others took the exact loop
+    assert lane_runs[0] == LANES
 
 
-def test_diverging_lanes_stop_like_exact_mode():
+def test_diverging_lanes_stop_like_exact_mode(lane_runs):
     sc = load_scenario("thesis-circle", ["sim.t_final=0.5"])
-    variations = [{"initial.phi_r_dot": 2e10}, {}, {"initial.phi_l_dot": 9e9}]
+    variations = [{"initial.phi_r_dot": 2e10}, {}, {"initial.phi_l_dot": 9e9}] * 4
     with np.errstate(all="ignore"):
         exact = simulate_batch(sc, variations, workers=1)
         fast = simulate_batch(sc, variations, mode="fast", workers=1)
-    assert exact.diverged.tolist() == [True, False, True]
+    assert exact.diverged.tolist() == [True, False, True] * 4
     _assert_identical(fast, exact)
     # the clockwise circle, which the thesis law cannot follow, diverges at the same sample
     cw = load_scenario("thesis-circle", ["reference.omega=-1.0"])
-    exact = simulate_batch(cw, 2, workers=1)
-    fast = simulate_batch(cw, 2, mode="fast", workers=1)
+    exact = simulate_batch(cw, 12, workers=2)
+    fast = simulate_batch(cw, 12, mode="fast", workers=2)
     assert exact.diverged.all() and np.all(exact.rows > 9000)
     _assert_identical(fast, exact)
+    assert lane_runs[0] == 2 * LANES
 
 
 # --- the single-run kernel's packed calls ------------------------------------------------------

@@ -90,11 +90,11 @@ def test_sweep_rows_reproduce_single_runs(scenario, tmp_path):
 def test_default_fast_sweep_equals_exact_sweep(scenario, tmp_path):
     import json
 
-    fast_plan = _plan(scenario)
+    fast_plan = _plan(scenario, chunk_size=12)  # one chunk: a lane group of 12 runs
     assert fast_plan.mode == "fast"
     run_sweep(fast_plan, tmp_path / "f", workers=1, progress=False, figures=False)
-    run_sweep(_plan(scenario, mode="exact"), tmp_path / "e", workers=1, progress=False,
-              figures=False)
+    run_sweep(_plan(scenario, mode="exact", chunk_size=12), tmp_path / "e", workers=1,
+              progress=False, figures=False)
     fast = pq.read_table(tmp_path / "f" / "runs.parquet").to_pandas()
     exact = pq.read_table(tmp_path / "e" / "runs.parquet").to_pandas()
     np.testing.assert_array_equal(fast[list(METRIC_NAMES)].to_numpy(dtype=float),

@@ -69,6 +69,9 @@ FAST_RTOL = 0.0  # fast mode's stated tolerance against exact mode: it is bit-ex
 FAST_ATOL = 0.0
 TRACE_SIGNALS = ("states", "tau", "tau_ext", "reports")
 _DEFAULT_BLOCK = {"exact": 128, "fast": 4 * lanes.LANES}
+# fewer runs than this sharing a lane group take the per-run loop instead (the same numbers: fast
+# mode is bit-exact); a 64-lane group costs about as much as 10 single runs
+_MIN_LANE_RUNS = 12
 
 
 # ---------------------------------------------------------------------------------------------
@@ -594,6 +597,9 @@ def _run_lanes(inputs: list[KernelInputs], mcfg: np.ndarray, n_threads: int,
         else:
             groups.setdefault(key, []).append(j)
     for members in groups.values():
+        if len(members) < _MIN_LANE_RUNS:  # a mostly empty lane group costs more than the loop
+            rest.extend(members)
+            continue
         ks = [inputs[j] for j in members]
         first = ks[0]
         n_pad = lanes.LANES * -(-len(ks) // lanes.LANES)
@@ -618,7 +624,7 @@ def _run_lanes(inputs: list[KernelInputs], mcfg: np.ndarray, n_threads: int,
         out_metrics[idx] = metrics[:len(ks)]
         out_rows[idx] = rows[:len(ks)]
         out_bad[idx] = bad[:len(ks)]
-    return rest
+    return sorted(rest)
 
 
 def _shared_rho_table(st: _Stack, cache: dict[tuple, np.ndarray]) -> np.ndarray:
