@@ -21,7 +21,7 @@ from ddmr.vecmath import exp2, log2, tanh2
 
 __all__ = ["REACHING_FIELDS", "reaching_exponents", "reaching_term", "reaching_vector",
            "reaching_log_arguments", "reaching_exponents_from", "reaching_from_powers",
-           "reaching_term_pair"]
+           "clamped_reaching_arguments", "reaching_term_pair", "TANH_ARG_MAX"]
 
 REACHING_FIELDS = ("k1", "k2", "f0", "f1", "f2", "rho", "lam", "rho_max", "sigma")
 
@@ -106,12 +106,16 @@ def reaching_term(s, rp):
     return reaching_from_powers(s, u, g2, math.exp(g1 * log_u), power2, rp)
 
 
-_TANH_ARG_MAX = 40.0  # tanh(40) = 1.0 in float64: a larger argument changes nothing
+TANH_ARG_MAX = 40.0  # tanh(40) = 1.0 in float64: a larger argument changes nothing
 
 
 @njit(cache=True, inline="always")
-def _clamp_power_argument(log_p):
-    return min(max(log_p, TANH_POWER_LOW), TANH_POWER_HIGH)
+def clamped_reaching_arguments(u, log_u, rp):
+    """``reaching_log_arguments`` clamped to where their tanh terms are not yet saturated: what
+    the vector calls of the packed and the lane paths take (the saturated regimes are decided
+    by ``reaching_exponents_from`` from the unclamped log_p)."""
+    log_p, lam_u2 = reaching_log_arguments(u, log_u, rp)
+    return min(max(log_p, TANH_POWER_LOW), TANH_POWER_HIGH), min(lam_u2, TANH_ARG_MAX)
 
 
 @njit(cache=True, inline="always")
@@ -122,16 +126,18 @@ def reaching_term_pair(s1, s2, rp):
     u1 = abs(s1)
     u2 = abs(s2)
     log1, log2_ = log2(u1, u2)
-    lp1, lam1 = reaching_log_arguments(u1, log1, rp)
-    lp2, lam2 = reaching_log_arguments(u2, log2_, rp)
+    lp1, _ = reaching_log_arguments(u1, log1, rp)
+    lp2, _ = reaching_log_arguments(u2, log2_, rp)
+    clp1, clam1 = clamped_reaching_arguments(u1, log1, rp)
+    clp2, clam2 = clamped_reaching_arguments(u2, log2_, rp)
     if (not (lp1 > TANH_POWER_HIGH or lp1 < TANH_POWER_LOW)
             or not (lp2 > TANH_POWER_HIGH or lp2 < TANH_POWER_LOW)):
-        ep1, ep2 = exp2(_clamp_power_argument(lp1), _clamp_power_argument(lp2))
+        ep1, ep2 = exp2(clp1, clp2)
         tp1, tp2 = tanh2(ep1, ep2)
     else:
         tp1 = 0.0
         tp2 = 0.0
-    tl1, tl2 = tanh2(min(lam1, _TANH_ARG_MAX), min(lam2, _TANH_ARG_MAX))
+    tl1, tl2 = tanh2(clam1, clam2)
     g11, g21 = reaching_exponents_from(u1, lp1, tp1, tl1, rp)
     g12, g22 = reaching_exponents_from(u2, lp2, tp2, tl2, rp)
     pa1, pa2 = exp2(g11 * log1, g12 * log2_)

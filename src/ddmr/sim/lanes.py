@@ -13,7 +13,7 @@ The arithmetic is not restated here: every loop calls the pieces of the single-r
 (``cascade_reference``, ``posture_error_from_trig``, ``gft_arguments``, ``gft_from_parts``,
 ``gft_and_derivative_from_parts``, the reaching-law stages, ``gftsmc_qr_combine``,
 ``computed_torque``, ``wheel_reference_update``, ``fill_report``, ``rk4_increments``,
-``metrics_update``) on a lane's values, passed as scalars and tuples (an array view per lane
+``metrics_step``) on a lane's values, passed as scalars and tuples (an array view per lane
 would cost a reference count and keep LLVM from vectorising the loop).
 
 The lanes reproduce exact mode bit for bit: every transcendental value comes from the same
@@ -39,7 +39,7 @@ from ddmr.control.cascade import (CASCADE, CFG_FILTER, CFG_GUARD_FLOOR, CFG_TAU_
 from ddmr.control.inner import computed_torque, gftsmc_qr_combine
 from ddmr.control.outer import (posture_error_from_trig, thesis_outer_combine,
                                 thesis_sliding_variables)
-from ddmr.control.reaching import (TANH_POWER_HIGH, TANH_POWER_LOW, reaching_exponents_from,
+from ddmr.control.reaching import (clamped_reaching_arguments, reaching_exponents_from,
                                    reaching_from_powers, reaching_log_arguments)
 from ddmr.control.surfaces import gft_and_derivative_from_parts, gft_arguments, gft_from_parts
 from ddmr.metrics import (N_ACC, metrics_finalize_into, metrics_init, metrics_step,
@@ -55,7 +55,6 @@ __all__ = ["LANES", "run_lane_groups", "run_lane_groups_serial",
 
 LANES = 64  # runs per lane group: a multiple of vecmath.WIDTH; one group's buffer is ~95 kB
 N_REPORT = len(REPORT_NAMES[CASCADE])
-_TANH_ARG_MAX = 40.0  # tanh(40) = 1.0 in float64: larger arguments change nothing
 
 assert N_PARAMS == 18, "update _params_at for the new parameter vector"
 assert LANES % WIDTH == 0
@@ -159,7 +158,7 @@ def _store_wheel_surface(W, surface, wheel, i, e, e_dot, sp, floor, guard_power)
 
 @njit(cache=True, inline="always")
 def _store_reaching_arguments(W, wheel, i, rp):
-    log_p, lam_u2 = _clamped_reaching_arguments(W[wheel + _W_SU + i], W[wheel + _W_LOG + i], rp)
+    log_p, lam_u2 = clamped_reaching_arguments(W[wheel + _W_SU + i], W[wheel + _W_LOG + i], rp)
     W[wheel + _W_LP + i] = log_p
     W[wheel + _W_LU2 + i] = lam_u2
 
@@ -248,14 +247,6 @@ def _store_accumulator(W, i, a):
     W[b + 31 * L] = a[31]
     W[b + 32 * L] = a[32]
     W[b + 33 * L] = a[33]
-
-
-@njit(cache=True, inline="always")
-def _clamped_reaching_arguments(u, log_u, rp):
-    """(log_p, λu²) clamped to where their tanh terms are not yet saturated (the saturated
-    regimes are decided by ``reaching_exponents_from`` from the unclamped log_p)."""
-    log_p, lam_u2 = reaching_log_arguments(u, log_u, rp)
-    return min(max(log_p, TANH_POWER_LOW), TANH_POWER_HIGH), min(lam_u2, _TANH_ARG_MAX)
 
 
 @njit(cache=True, inline="always")
