@@ -300,23 +300,20 @@ TARGETS = {
 
 ANALYSIS = """## What the numbers say
 
-**Single run.** A 10 s `thesis-circle` run is 10,000 control steps, each with 4 RK4 substeps;
-about 55 % of it is the controller, 35 % the plant, the rest the sampling loop (checks, trace
-rows). Three changes made it ~15–20 % faster than the first version (7.0–7.4 ms medians in
-quiet minutes): the plant's Coriolis torque is formed with the derived parameter
-k_c = c r/(2D), so no division sits on the chain of dependent operations from one RK4 stage to
-the next (the stages are latency-bound: each needs the previous stage's wheel speeds); the
-outer/inner dispatch and the reference are inlined into the kernel; and the controller's
-independent transcendental calls are packed into one libmvec call each (below). In the run
-recorded above `simulate` takes 6.32 ms and `run_kernel` 6.04 ms against the 7 ms target.
-Absolute single-run times depend on the minute here (caveat (a)), so the benchmark also times an
-independent numba implementation of the same loop (`benchmarks/peers.py: numba_run`, the
-pure-Python peer compiled by numba: no traces, reports, divergence checks or result object)
-alternately with `simulate` in one process: ddmr took 1.14× its time in the run above, and
-between 0.87× and 1.04× in separate A/B sessions — the framework's extra work per step (25 report
-channels, the divergence check, the trace rows) against a leaner controller. The pure-Python
-loop of the same equations is 63× slower than `simulate` here (54–82× over this session's
-runs), under the ≥ 80× the batch issue names: that peer takes 400 ms on this machine.
+**Single run.** A 10 s `thesis-circle` run is 10,000 control steps, each with 4 RK4 substeps.
+Three changes took it from the 7.0–7.4 ms medians this benchmark recorded for the first version
+to 6.3 ms: the plant's Coriolis torque is formed with the derived parameter k_c = c r/(2D), so
+no division sits on the chain of dependent operations from one RK4 stage to the next (the
+stages are latency-bound: each needs the previous stage's wheel speeds); the outer/inner
+dispatch and the reference are inlined into the kernel; and the controller's independent
+transcendental calls are packed into one libmvec call each (below). Absolute single-run times
+depend on the minute here (caveat (a)), so the benchmark also times an independent numba
+implementation of the same loop (`benchmarks/peers.py: numba_run`, the pure-Python peer
+compiled by numba: no traces, reports, divergence checks or result object) alternately with
+`simulate` in one process; in the run above ddmr took 1.14× its time — the framework's extra
+work per step (25 report channels, the divergence check, the trace rows). The pure-Python loop
+of the same equations is 63× slower than `simulate` here, under the ≥ 80× the batch issue
+names: that peer takes 400 ms on this machine.
 
 **Exact batch.** `simulate_batch(mode="exact")` spreads runs over the cores with
 `numba.prange`; each run is the single-run loop, so throughput is cores / (CPU time per run):
@@ -335,10 +332,10 @@ sign and abs forms become selects. The loops call the single-run building blocks
 they call a transcendental function, so there is one copy of each equation, and the single-run
 code takes its transcendental values from the same libmvec functions (it packs its independent
 calls — four exps and two powers per pair of surfaces, pairs of logs, tanhs and exps in the
-reaching law — into one vector call each, which also made a single run ~8 % faster). No
+reaching law — into one vector call each). No
 fast-math flag is used, so fast mode is not an approximation: it equals exact mode bit for bit
-(section above; stated tolerance 0). CPU per run falls from 7–8 ms to about 1.2–1.4 ms:
-1,300–1,600 runs/s on two cores from about a hundred runs on (the batch target is 1,000).
+(section above; stated tolerance 0). CPU per run falls from 7–8 ms to about 1.3–1.4 ms:
+1,300–1,500 runs/s on two cores from about a hundred runs on (the batch target is 1,000).
 A 64-lane group costs about as much as ten single runs, so fewer than 12 runs sharing a group
 take the per-run loop instead (the same numbers either way).
 
@@ -354,10 +351,10 @@ core, each loading the kernels from numba's cache). With fast mode a 10,000-run 
 runs takes 11–13 s, inside the 30 s target; `--mode exact` takes 46–50 s.
 
 **Caveats.** (a) This 2-core machine is a shared virtual machine: its speed drifts by tens of
-per cent within minutes (unchanged single-run code measured 5.9 ms and 8.6 ms medians half an
-hour apart, with nothing else running in the VM and no steal time in /proc/stat), so compare
-ratios taken in one process rather than absolute times across runs, and read a single-run
-figure near its target as "at the target", not as met or missed. (b) ddmr keys its numba cache on a digest of all its source files, so any
+per cent within minutes (one unchanged version of the code measured 7.3, 7.9 and 8.2 ms
+`simulate` medians in three runs of this command within an hour, with nothing else running in
+the VM), so compare ratios taken in one process rather than absolute times across runs, and
+read a single-run figure near its target as "at the target", not as met or missed. (b) ddmr keys its numba cache on a digest of all its source files, so any
 edit to any module recompiles every kernel (30–70 s per kernel variant here); "warm cache"
 numbers assume no edit since the previous run, and subprocess benchmarks taken while files
 change include compilation. (c) Fast mode needs glibc's libmvec and AVX2 or AVX-512
