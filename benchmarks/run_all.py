@@ -348,7 +348,7 @@ into its lane block: 2.5 kB per run at N = 1,000.
 **Sweeps** add Python work per run (drawing inputs, validating the overridden scenario section,
 `build_inputs`, the Parquet rows) and run 256-run chunks in a process pool (one process per
 core, each loading the kernels from numba's cache). With fast mode a 10,000-run sweep of 10 s
-runs takes 11–13 s, inside the 30 s target; `--mode exact` takes 46–50 s.
+runs takes about 10 s, inside the 30 s target; `--mode exact` takes about 47 s.
 
 **Caveats.** (a) This 2-core machine is a shared virtual machine: its speed drifts by tens of
 per cent within minutes (one unchanged version of the code measured 7.3, 7.9 and 8.2 ms
