@@ -345,7 +345,7 @@ class CircleReference(_Strict):
 
     def as_vector(self):
         """The kernel's parameter vector (``ddmr.trajectories.circle_vector``)."""
-        from ddmr.trajectories import circle_vector
+        from ddmr.kernel.references import circle_vector
         return circle_vector(self.center_x, self.center_y, self.radius, self.omega, self.phase)
 
 
@@ -359,7 +359,7 @@ class LineReference(_Strict):
     speed: PositiveFloat = 0.5
 
     def as_vector(self):
-        from ddmr.trajectories import line_vector
+        from ddmr.kernel.references import line_vector
         return line_vector(self.x0, self.y0, self.heading, self.speed)
 
 
@@ -381,7 +381,7 @@ class FigureEightReference(_Strict):
         return value
 
     def as_vector(self):
-        from ddmr.trajectories import figure_eight_vector
+        from ddmr.kernel.references import figure_eight_vector
         return figure_eight_vector(self.center_x, self.center_y, self.amplitude, self.omega)
 
 
@@ -404,7 +404,7 @@ class WaypointsReference(_Strict):
         return self
 
     def as_vector(self):
-        from ddmr.trajectories import spline_vector
+        from ddmr.kernel.references import spline_vector
         return spline_vector(self.points, self.times, speed=self.speed, degree=self.degree)
 
 
@@ -463,7 +463,7 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _reference_feasible(self) -> Scenario:
-        from ddmr.trajectories import REFERENCE_KINDS, check_feasible
+        from ddmr.kernel.references import REFERENCE_KINDS, check_feasible
         ref = self.reference
         if isinstance(ref, WaypointsReference):
             vec = ref.as_vector()

@@ -30,8 +30,10 @@ import math
 import numpy as np
 from numba import njit
 
+from ddmr.kernel.jit import kernel_function
+
 __all__ = ["CIRCLE", "LINE", "FIGURE_EIGHT", "SPLINE", "REFERENCE_KINDS", "V_MIN",
-           "position_derivatives", "reference_state", "circle_vector", "line_vector",
+           "position_derivatives", "reference_state", "tracking_reference", "circle_vector", "line_vector",
            "figure_eight_vector", "spline_vector", "evaluate_reference", "check_feasible"]
 
 CIRCLE = 0
@@ -104,7 +106,7 @@ def spline_vector(points, times=None, *, speed: float = 0.5, degree: int = 5) ->
     return np.concatenate([[float(n_seg), float(degree)], breaks, coefs[0], coefs[1]])
 
 
-@njit(cache=True, inline="always")
+@kernel_function
 def _horner3(c, base, k, tau):
     """(p, p′, p″, p‴) of the polynomial Σ c[base + j] τ^{k−j} at τ."""
     p = 0.0
@@ -119,8 +121,8 @@ def _horner3(c, base, k, tau):
     return p, d1, 2.0 * d2, 6.0 * d3
 
 
-@njit(cache=True)
-def _spline(rp, t, out):
+@kernel_function
+def _spline(rp, t):
     n = int(rp[0])
     k = int(rp[1])
     b0 = 2
@@ -135,65 +137,47 @@ def _spline(rp, t, out):
     tau = t - rp[b0 + lo]
     cx0 = b0 + n + 1
     cy0 = cx0 + n * (k + 1)
-    out[0], out[1], out[2], out[3] = _horner3(rp, cx0 + lo * (k + 1), k, tau)
-    out[4], out[5], out[6], out[7] = _horner3(rp, cy0 + lo * (k + 1), k, tau)
+    x, x1, x2, x3 = _horner3(rp, cx0 + lo * (k + 1), k, tau)
+    y, y1, y2, y3 = _horner3(rp, cy0 + lo * (k + 1), k, tau)
+    return x, x1, x2, x3, y, y1, y2, y3
 
 
-@njit(cache=True, inline="always")
-def position_derivatives(kind, rp, t, out):
-    """Write (x, ẋ, ẍ, x⃛, y, ẏ, ÿ, y⃛) of reference ``kind`` at time t [s] into ``out``."""
+@kernel_function
+def position_derivatives(kind, rp, t):
+    """(x, ẋ, ẍ, x⃛, y, ẏ, ÿ, y⃛) of reference ``kind`` at time t [s]."""
     if kind == CIRCLE:
         cx, cy, radius, om, ph = rp[0], rp[1], rp[2], rp[3], rp[4]
         angle = om * t + ph
         c = math.cos(angle)
         s = math.sin(angle)
-        out[0] = cx + radius * c
-        out[1] = -radius * om * s
-        out[2] = -radius * om * om * c
-        out[3] = radius * om * om * om * s
-        out[4] = cy + radius * s
-        out[5] = radius * om * c
-        out[6] = -radius * om * om * s
-        out[7] = -radius * om * om * om * c
-    elif kind == LINE:
+        return (cx + radius * c, -radius * om * s, -radius * om * om * c,
+                radius * om * om * om * s, cy + radius * s, radius * om * c,
+                -radius * om * om * s, -radius * om * om * om * c)
+    if kind == LINE:
         c = math.cos(rp[2])
         s = math.sin(rp[2])
-        out[0] = rp[0] + rp[3] * c * t
-        out[1] = rp[3] * c
-        out[4] = rp[1] + rp[3] * s * t
-        out[5] = rp[3] * s
-        out[2] = 0.0
-        out[3] = 0.0
-        out[6] = 0.0
-        out[7] = 0.0
-    elif kind == FIGURE_EIGHT:
+        return (rp[0] + rp[3] * c * t, rp[3] * c, 0.0, 0.0, rp[1] + rp[3] * s * t, rp[3] * s,
+                0.0, 0.0)
+    if kind == FIGURE_EIGHT:
         cx, cy, amp, om = rp[0], rp[1], rp[2], rp[3]
         a1 = om * t
         s1 = math.sin(a1)
         c1 = math.cos(a1)
         s2 = math.sin(2.0 * a1)
         c2 = math.cos(2.0 * a1)
-        out[0] = cx + amp * s1
-        out[1] = amp * om * c1
-        out[2] = -amp * om * om * s1
-        out[3] = -amp * om * om * om * c1
-        out[4] = cy + 0.5 * amp * s2
-        out[5] = amp * om * c2
-        out[6] = -2.0 * amp * om * om * s2
-        out[7] = -4.0 * amp * om * om * om * c2
-    elif kind == SPLINE:
-        _spline(rp, t, out)
-    else:
-        for i in range(8):
-            out[i] = math.nan
+        return (cx + amp * s1, amp * om * c1, -amp * om * om * s1, -amp * om * om * om * c1,
+                cy + 0.5 * amp * s2, amp * om * c2, -2.0 * amp * om * om * s2,
+                -4.0 * amp * om * om * om * c2)
+    if kind == SPLINE:
+        return _spline(rp, t)
+    nan = math.nan
+    return nan, nan, nan, nan, nan, nan, nan, nan
 
 
-@njit(cache=True, inline="always")
-def reference_state(kind, rp, t, work):
-    """(x_d, y_d, θ_d, v_d, ω_d, v̇_d, ω̇_d) at time t; ``work`` is scratch of length 8."""
-    position_derivatives(kind, rp, t, work)
-    x, x1, x2, x3 = work[0], work[1], work[2], work[3]
-    y, y1, y2, y3 = work[4], work[5], work[6], work[7]
+@kernel_function
+def reference_state(kind, rp, t):
+    """(x_d, y_d, θ_d, v_d, ω_d, v̇_d, ω̇_d, ẋ_d, ẏ_d) at time t [s]."""
+    x, x1, x2, x3, y, y1, y2, y3 = position_derivatives(kind, rp, t)
     v2 = x1 * x1 + y1 * y1
     v = math.sqrt(v2)
     theta = math.atan2(y1, x1)
@@ -205,16 +189,29 @@ def reference_state(kind, rp, t, work):
         omega = 0.0
         v_dot = math.sqrt(x2 * x2 + y2 * y2)
         omega_dot = 0.0
-    return x, y, theta, v, omega, v_dot, omega_dot
+    return x, y, theta, v, omega, v_dot, omega_dot, x1, y1
+
+
+@kernel_function
+def tracking_reference(kind, rp, t):
+    """(x_d, y_d, θ_d, v_d, ω_d, cos θ_d, sin θ_d) at t [s]: what the cascade tracks. cos and
+    sin are of the reference's direction of motion, from ṗ_d/v_d (no library call while v_d > 0)."""
+    x_d, y_d, theta_d, v_d, omega_d, _, _, x1, y1 = reference_state(kind, rp, t)
+    if v_d > 0.0:
+        cos_d = x1 / v_d
+        sin_d = y1 / v_d
+    else:
+        cos_d = math.cos(theta_d)
+        sin_d = math.sin(theta_d)
+    return x_d, y_d, theta_d, v_d, omega_d, cos_d, sin_d
 
 
 @njit(cache=True)
 def _speeds(kind, rp, ts):
-    work = np.empty(8)
     out = np.empty(ts.shape[0])
     for i in range(ts.shape[0]):
-        position_derivatives(kind, rp, ts[i], work)
-        out[i] = math.sqrt(work[1] * work[1] + work[5] * work[5])
+        _, x1, _, _, _, y1, _, _ = position_derivatives(kind, rp, ts[i])
+        out[i] = math.sqrt(x1 * x1 + y1 * y1)
     return out
 
 
@@ -238,9 +235,15 @@ def check_feasible(kind: int, rp: np.ndarray, t_final: float, *, name: str = "re
 def evaluate_reference(kind: int, rp: np.ndarray, t: np.ndarray) -> dict[str, np.ndarray]:
     """Reference signals on a time grid, as named arrays (for plots and tests)."""
     names = ("x_d", "y_d", "theta_d", "v_d", "omega_d", "v_d_dot", "omega_d_dot")
-    out = {n: np.empty(len(t)) for n in names}
-    work = np.empty(8)
-    for i, ti in enumerate(np.asarray(t, dtype=np.float64)):
-        for name, value in zip(names, reference_state(kind, rp, ti, work)):
-            out[name][i] = value
+    values = _states(kind, np.asarray(rp, dtype=np.float64), np.asarray(t, dtype=np.float64))
+    return {name: values[:, j] for j, name in enumerate(names)}
+
+
+@njit(cache=True)
+def _states(kind, rp, ts):
+    out = np.empty((ts.shape[0], 7))
+    for i in range(ts.shape[0]):
+        state = reference_state(kind, rp, ts[i])
+        for j in range(7):
+            out[i, j] = state[j]
     return out

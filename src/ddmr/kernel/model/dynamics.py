@@ -5,7 +5,8 @@ Wheel form, η = (φ̇_r, φ̇_l):   M̄ η̇ + V̄(θ̇) η = τ,
 Body form:  m_v v̇ − m_c a ω² = (τ_r + τ_l)/r,   I_ω ω̇ + m_c a ω v = D(τ_r − τ_l)/r,
     m_v = m + 2 I_w / r²,  I_ω = I + 2 I_w D² / r².
 
-``P`` is the parameter vector of ``RobotParams.as_array`` (layout ``PARAM_INDEX``).
+``P`` is the parameter vector (or tuple) of ``ddmr.kernel.model.parameters`` (layout
+``PARAM_INDEX``).
 State vector X = (x, y, θ, φ_r, φ_l, φ̇_r, φ̇_l) in [m, m, rad, rad, rad, rad/s, rad/s].
 Torques τ [N m]; ``rho_*`` are matched uncertainties added to the wheel accelerations [rad/s²].
 """
@@ -15,6 +16,14 @@ from __future__ import annotations
 import math
 
 from numba import njit
+
+from ddmr.kernel.jit import kernel_function
+
+from ddmr.kernel.model.kinematics import body_velocity
+from ddmr.kernel.model.parameters import (A as _A, C as _C, D as _D, I_OMEGA as _I_OM,
+                                          K_C as _K_C, M11 as _M11, M12 as _M12, M_C as _M_C,
+                                          M_V as _M_V, MINV11 as _MINV11, MINV12 as _MINV12,
+                                          R as _R)
 
 __all__ = [
     "STATE_NAMES", "STATE_UNITS", "N_STATE",
@@ -27,27 +36,23 @@ STATE_NAMES = ("x", "y", "theta", "phi_r", "phi_l", "phi_r_dot", "phi_l_dot")
 STATE_UNITS = ("m", "m", "rad", "rad", "rad", "rad/s", "rad/s")
 N_STATE = 7
 
-# Indices into the parameter vector (duplicated from params.PARAM_INDEX as literals so that the
-# compiled code sees constants; tests check they agree).
-_M_C, _A, _D, _R, _I_W, _M, _I, _M11, _M12, _C, _M_V, _I_OM = 0, 2, 3, 4, 7, 8, 9, 10, 11, 12, 13, 14
-_MINV11, _MINV12, _K_C = 15, 16, 17
 
 
-@njit(cache=True, inline="always")
+@kernel_function
 def coriolis_torque(P, phi_r_dot, phi_l_dot):
     """V̄(θ̇) η [N m]: (c θ̇ φ̇_l, −c θ̇ φ̇_r) with θ̇ = r(φ̇_r − φ̇_l)/(2D)."""
-    theta_dot = 0.5 * P[_R] * (phi_r_dot - phi_l_dot) / P[_D]
+    _, theta_dot = body_velocity(P[_R], P[_D], phi_r_dot, phi_l_dot)
     ct = P[_C] * theta_dot
     return ct * phi_l_dot, -ct * phi_r_dot
 
 
-@njit(cache=True, inline="always")
+@kernel_function
 def mass_times(P, u_r, u_l):
     """M̄ u [N m] for a wheel-acceleration vector u [rad/s²]."""
     return P[_M11] * u_r + P[_M12] * u_l, P[_M12] * u_r + P[_M11] * u_l
 
 
-@njit(cache=True, inline="always")
+@kernel_function
 def wheel_acceleration(P, phi_r_dot, phi_l_dot, tau_r, tau_l):
     """η̇ = M̄⁻¹(τ − V̄η) [rad/s²] (wheel form).
 
@@ -60,7 +65,7 @@ def wheel_acceleration(P, phi_r_dot, phi_l_dot, tau_r, tau_l):
     return P[_MINV11] * br + P[_MINV12] * bl, P[_MINV12] * br + P[_MINV11] * bl
 
 
-@njit(cache=True, inline="always")
+@kernel_function
 def body_acceleration(P, v, omega, tau_r, tau_l):
     """(v̇ [m/s²], ω̇ [rad/s²]) from the body form (eqs 3.52-3.53, with "+ m_c a ω v")."""
     mca = P[_M_C] * P[_A]
@@ -69,16 +74,14 @@ def body_acceleration(P, v, omega, tau_r, tau_l):
     return v_dot, omega_dot
 
 
-@njit(cache=True, inline="always")
+@kernel_function
 def state_rates(P, cos_theta, sin_theta, phi_r_dot, phi_l_dot, tau_r, tau_l, rho_r, rho_l):
     """(ẋ, ẏ, θ̇, φ̈_r, φ̈_l) at a state with heading trig cos θ, sin θ and wheel speeds η.
 
     The remaining rates are φ̇_r, φ̇_l themselves. ρ_r, ρ_l [rad/s²] are matched terms added to the
     wheel accelerations. This is the single statement of the plant's right-hand side.
     """
-    r = P[_R]
-    v = 0.5 * r * (phi_r_dot + phi_l_dot)
-    omega = 0.5 * r * (phi_r_dot - phi_l_dot) / P[_D]
+    v, omega = body_velocity(P[_R], P[_D], phi_r_dot, phi_l_dot)
     acc_r, acc_l = wheel_acceleration(P, phi_r_dot, phi_l_dot, tau_r, tau_l)
     return v * cos_theta, v * sin_theta, omega, acc_r + rho_r, acc_l + rho_l
 
@@ -104,7 +107,7 @@ _INV2, _INV6, _INV12, _INV20 = 1.0 / 2.0, 1.0 / 6.0, 1.0 / 12.0, 1.0 / 20.0
 _INV30, _INV42, _INV56, _INV72 = 1.0 / 30.0, 1.0 / 42.0, 1.0 / 56.0, 1.0 / 72.0
 
 
-@njit(cache=True, inline="always")
+@kernel_function
 def sincos_shift_series(cos_a, sin_a, d):
     """(cos(a + d), sin(a + d)) by angle addition with cos d, sin d from their Taylor series to
     d⁸ / d⁹: truncation below 1e-22 for |d| ≤ ``SERIES_SHIFT_LIMIT``, i.e. exact in float64 up
@@ -116,7 +119,7 @@ def sincos_shift_series(cos_a, sin_a, d):
     return cos_a * cos_d - sin_a * sin_d, sin_a * cos_d + cos_a * sin_d
 
 
-@njit(cache=True, inline="always")
+@kernel_function
 def sincos_shift(cos_a, sin_a, d):
     """(cos(a + d), sin(a + d)) from cos a, sin a by angle addition: the series of
     ``sincos_shift_series`` for |d| ≤ ``SERIES_SHIFT_LIMIT``, the library functions beyond."""

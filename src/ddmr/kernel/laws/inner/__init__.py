@@ -1,0 +1,1 @@
+"""Built-in inner (dynamic) laws, one module each."""

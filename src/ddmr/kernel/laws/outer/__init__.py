@@ -1,0 +1,1 @@
+"""Built-in outer (kinematic) laws, one module each."""

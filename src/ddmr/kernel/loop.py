@@ -1,0 +1,524 @@
+"""The sampled-data loop: one definition for single runs, batches and fast mode.
+
+Every control period T, at t_k = k T, for each run of a *lane group* of ``LANES`` runs:
+
+1. the time-only terms: the reference at t_k (shared by the group), ρ(t) at the RK4 stage times;
+2. the controller (``controller_step``: the cascade of an outer and an inner law, or an
+   open-loop schedule) on the sampled state: applied torques, report channels, new memory;
+3. the external torque sample, the divergence check (``first_bad``), the metrics accumulator
+   (``ddmr.kernel.accumulator``) and the recording policy: every ``decimate``-th sample of the
+   traces (0: none), or metrics only;
+4. the plant (``ddmr.kernel.plant``) over the period under the held torques, in ``substeps``
+   RK4 steps.
+
+A lane group keeps its runs' signals structure-of-arrays in one float64 buffer ``W`` (row j of a
+block at ``W[offset + j * LANES + i]`` for lane i; ``ddmr.kernel.rows``), and each stage is a
+loop over the lanes that calls the scalar code of the laws and the plant on one lane's values.
+With ``LANES = 1`` that is a single run (``simulate``) or one run of an exact batch; with
+``LANES = 64`` it is fast mode, where LLVM vectorises the loops — the libmvec functions of the
+laws included (``ddmr.kernel.mvec``) — so that four runs advance per instruction. Both execute
+the same operations on each run's values in the same order, so fast mode equals exact mode bit
+for bit.
+
+This module is also a template. ``ddmr.kernel.assemble`` writes one copy of it per
+*composition* (which outer and inner law, open loop or not, how many lanes) with the lines
+between the two ``composition`` markers replaced, so that numba compiles, and caches, only what
+a run needs. As it stands it is the thesis cascade with one lane.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ddmr.kernel.jit import kernel_function
+
+# --- composition: begin
+from ddmr.kernel.laws.outer.thesis_gftsm import LAW as OUTER
+from ddmr.kernel.laws.inner.gftsmc_qr import LAW as INNER
+OPEN_LOOP = False
+LANES = 1
+# --- composition: end
+
+from ddmr.kernel import mvec  # noqa: E402
+from ddmr.kernel.accumulator import (METRIC_NAMES, N_ACC, metrics_finalize_into,  # noqa: E402
+                                     metrics_initial, metrics_step, tracking_error_sample)
+from ddmr.kernel.disturbances import external_torque, matched_term  # noqa: E402
+from ddmr.kernel.model.dynamics import (N_STATE, SERIES_SHIFT_LIMIT,  # noqa: E402
+                                        coriolis_torque, mass_times, sincos_shift,
+                                        sincos_shift_series)
+from ddmr.kernel.model.kinematics import body_velocity, posture_error, wheel_speeds  # noqa: E402
+from ddmr.kernel.model.parameters import D, N_PARAMS, R  # noqa: E402
+from ddmr.kernel.plant import rk4_increments  # noqa: E402
+from ddmr.kernel.references import tracking_reference  # noqa: E402
+from ddmr.kernel.rows import load_rows, store_rows, tuple_max_abs, tuple_sum  # noqa: E402
+
+STATE_LIMIT = 1e10  # [state units] a state beyond this in magnitude counts as diverged
+N_METRICS = len(METRIC_NAMES)
+
+
+@kernel_function
+def _nothing(g, c):
+    return ()
+
+
+# --- the composition's sizes, from the law declarations --------------------------------------
+outer_step = OUTER.step
+inner_step = INNER.step
+outer_prepare = OUTER.prepare if OUTER.prepare is not None else _nothing
+inner_prepare = INNER.prepare if INNER.prepare is not None else _nothing
+N_OG, N_OK, N_OM, N_OO = (len(OUTER.gains), OUTER.n_prepared, len(OUTER.memory),
+                          len(OUTER.outputs))
+N_IG, N_IK, N_IM, N_IO = (len(INNER.gains), INNER.n_prepared, len(INNER.memory),
+                          len(INNER.outputs))
+ACCELERATION = INNER.commands == "acceleration"
+N_CM = 8  # cascade memory: φ_rd, φ_ld, φ̇_rd and φ̇_ld of the last step, φ̈_rd, φ̈_ld, started, guard
+N_CFG = 3  # guard floor [rad], torque limit [N m], derivative filter [s]
+
+# report channels (name, unit) of the cascade, the laws' outputs inserted where they belong
+_REFERENCE_CHANNELS = (("x_d", "m"), ("y_d", "m"), ("theta_d", "rad"), ("v_d", "m/s"),
+                       ("omega_d", "rad/s"), ("x_e", "m"), ("y_e", "m"), ("theta_e", "rad"),
+                       ("v_c", "m/s"), ("omega_c", "rad/s"))
+_WHEEL_CHANNELS = (("phi_r_d", "rad"), ("phi_l_d", "rad"), ("phi_r_d_dot", "rad/s"),
+                   ("phi_l_d_dot", "rad/s"), ("phi_r_d_ddot", "rad/s^2"),
+                   ("phi_l_d_ddot", "rad/s^2"), ("e_r", "rad"), ("e_l", "rad"))
+_COMMAND_CHANNELS = (("tau_r_cmd", "N m"), ("tau_l_cmd", "N m"), ("guard_count", "1"))
+if OPEN_LOOP:
+    CHANNELS: tuple[tuple[str, str], ...] = ()
+else:
+    CHANNELS = (_REFERENCE_CHANNELS + tuple((o.name, o.unit) for o in OUTER.outputs)
+                + _WHEEL_CHANNELS + tuple((o.name, o.unit) for o in INNER.outputs)
+                + _COMMAND_CHANNELS)
+N_CH = len(CHANNELS)
+_CHANNEL_INDEX = {name: j for j, (name, _) in enumerate(CHANNELS)}
+# channels the metrics read (−1: none): the reference pose, the inner law's sliding pair, guard
+CH_X_D = _CHANNEL_INDEX.get("x_d", -1)
+CH_SLIDING_R = _CHANNEL_INDEX[INNER.sliding[0]] if INNER.sliding and not OPEN_LOOP else -1
+CH_SLIDING_L = _CHANNEL_INDEX[INNER.sliding[1]] if INNER.sliding and not OPEN_LOOP else -1
+CH_GUARD = _CHANNEL_INDEX.get("guard_count", -1)
+
+# --- the lane buffer: blocks of rows, each row LANES floats ------------------------------------
+L = LANES
+VM = mvec.PACKED if L == 1 else mvec.LANEWISE  # how the laws evaluate their transcendentals
+
+
+def _layout(*blocks):
+    out, row = {}, 0
+    for name, size in blocks:
+        out[name] = row * L
+        row += size
+    return out, row
+
+
+_OFFSETS, N_ROWS = _layout(
+    ("P", N_PARAMS), ("PN", N_PARAMS), ("X0", N_STATE), ("X", N_STATE), ("XN", N_STATE),
+    ("OG", N_OG), ("OK", N_OK), ("IG", N_IG), ("IK", N_IK), ("CFG", N_CFG), ("CM", N_CM),
+    ("OM", N_OM), ("IM", N_IM), ("ACC", N_ACC), ("TAU", 2), ("EXT", 2), ("CH", N_CH),
+    ("TRIG", 2), ("TRIG_NEXT", 2), ("FLAGS", 3))
+W_P, W_PN, W_X0, W_X, W_XN = (_OFFSETS[k] for k in ("P", "PN", "X0", "X", "XN"))
+W_OG, W_OK, W_IG, W_IK, W_CFG = (_OFFSETS[k] for k in ("OG", "OK", "IG", "IK", "CFG"))
+W_CM, W_OM, W_IM, W_ACC = (_OFFSETS[k] for k in ("CM", "OM", "IM", "ACC"))
+W_TAU, W_EXT, W_CH, W_TRIG, W_TRIG_NEXT = (_OFFSETS[k] for k in
+                                          ("TAU", "EXT", "CH", "TRIG", "TRIG_NEXT"))
+W_SUSPECT, W_BIG, W_ALIVE = _OFFSETS["FLAGS"], _OFFSETS["FLAGS"] + L, _OFFSETS["FLAGS"] + 2 * L
+N_W = N_ROWS * L
+
+
+# --- the cascade ------------------------------------------------------------------------------
+
+@kernel_function
+def wheel_references(memory, phi_r, phi_l, phi_r_dot, phi_l_dot, Pn, T, tau_f, v_c, omega_c):
+    """One control step of the wheel references, as a pure function of the cascade's memory
+    (φ_rd, φ_ld, φ̇_rd and φ̇_ld of the last step, φ̈_rd, φ̈_ld, started).
+
+    Wheel-speed commands φ̇_d = (v_c ± D ω_c)/r; φ̈_d by the first-order filtered difference with
+    time constant tau_f [s]; on the first step φ_d starts at the actual wheel angles. Returns
+    (memory′, φ̇_rd, φ̇_ld, e_r, e_l, ė_r, ė_l); φ_d itself advances by T φ̇_d after the step."""
+    phi_rd, phi_ld, prev_rd, prev_ld, acc_rd, acc_ld, started = memory
+    rd_dot, ld_dot = wheel_speeds(Pn[R], Pn[D], v_c, omega_c)
+    if started == 0.0:
+        phi_rd = phi_r
+        phi_ld = phi_l
+        prev_rd = rd_dot
+        prev_ld = ld_dot
+        started = 1.0
+    gain = T / (tau_f + T)
+    acc_rd = acc_rd + gain * ((rd_dot - prev_rd) / T - acc_rd)
+    acc_ld = acc_ld + gain * ((ld_dot - prev_ld) / T - acc_ld)
+    return ((phi_rd, phi_ld, rd_dot, ld_dot, acc_rd, acc_ld, started), rd_dot, ld_dot,
+            phi_rd - phi_r, phi_ld - phi_l, rd_dot - phi_r_dot, ld_dot - phi_l_dot)
+
+
+@kernel_function
+def computed_torque(Pn, u_r, u_l, phi_r_dot, phi_l_dot):
+    """τ = M̄u + V̄(θ̇)η [N m] with the controller's model ``Pn``."""
+    mr, ml = mass_times(Pn, u_r, u_l)
+    cr, cl = coriolis_torque(Pn, phi_r_dot, phi_l_dot)
+    return mr + cr, ml + cl
+
+
+@kernel_function
+def clip_torque(tau, limit):
+    """τ clipped to [−limit, limit] [N m]."""
+    return min(max(tau, -limit), limit)
+
+
+@kernel_function
+def cascade_step(t, X, cos_theta, sin_theta, ref, Pn, og, ok, ig, ik, cfg, cm, om, im, T):
+    """The cascade at sample time t [s] on state X (heading trig cos θ, sin θ), reference ref
+    = (x_d, y_d, θ_d, v_d, ω_d, cos θ_d, sin θ_d): reference → posture error → outer law
+    (v_c, ω_c) → wheel-speed commands and desired angles → inner law → torques, clipped to the
+    torque limit. Returns (τ_r, τ_l, channels, cascade memory′, outer memory′, inner memory′)."""
+    x_d, y_d, theta_d, v_d, omega_d, cos_d, sin_d = ref
+    floor, limit, tau_f = cfg
+    v, omega = body_velocity(Pn[R], Pn[D], X[5], X[6])
+    x_e, y_e, theta_e, cos_e, sin_e = posture_error(X[0], X[1], X[2], cos_theta, sin_theta,
+                                                    x_d, y_d, theta_d, cos_d, sin_d)
+    v_c, omega_c, outer_out, om = outer_step(
+        VM, og, ok, (x_e, y_e, theta_e, cos_e, sin_e, v_d, omega_d, v, omega), om, (t, T))
+    wheels, rd_dot, ld_dot, e_r, e_l, e_r_dot, e_l_dot = wheel_references(
+        (cm[0], cm[1], cm[2], cm[3], cm[4], cm[5], cm[6]), X[3], X[4], X[5], X[6], Pn, T, tau_f,
+        v_c, omega_c)
+    acc_rd = wheels[4]
+    acc_ld = wheels[5]
+    cmd_r, cmd_l, inner_out, im, acts = inner_step(
+        VM, ig, ik, (e_r, e_l, e_r_dot, e_l_dot, acc_rd, acc_ld, X[5], X[6], v_c, omega_c), im,
+        (t, T, floor, limit), Pn)
+    if ACCELERATION:
+        tau_r, tau_l = computed_torque(Pn, cmd_r, cmd_l, X[5], X[6])
+    else:
+        tau_r, tau_l = cmd_r, cmd_l
+    guard = cm[7] + acts
+    channels = ((x_d, y_d, theta_d, v_d, omega_d, x_e, y_e, theta_e, v_c, omega_c) + outer_out
+                + (wheels[0], wheels[1], rd_dot, ld_dot, acc_rd, acc_ld, e_r, e_l) + inner_out
+                + (tau_r, tau_l, guard))
+    cm = (wheels[0] + T * rd_dot, wheels[1] + T * ld_dot, wheels[2], wheels[3], acc_rd, acc_ld,
+          wheels[6], guard)
+    return clip_torque(tau_r, limit), clip_torque(tau_l, limit), channels, cm, om, im
+
+
+@kernel_function
+def open_loop_torque(schedule, n_rows, t):
+    """The torques [N m] of the last schedule row (t_start [s], τ_r, τ_l) with t_start ≤ t."""
+    tau_r = 0.0
+    tau_l = 0.0
+    for j in range(n_rows):
+        if schedule[j, 0] <= t:
+            tau_r = schedule[j, 1]
+            tau_l = schedule[j, 2]
+    return tau_r, tau_l
+
+
+# --- divergence -------------------------------------------------------------------------------
+
+@kernel_function
+def first_bad(X, tau_r, tau_l, ext_r, ext_l, channels):
+    """Index of the first non-finite or out-of-range signal of a sample in
+    (state…, τ_r, τ_l, τ_ext_r, τ_ext_l, channels…), or −1 when all are sound."""
+    for j in range(N_STATE):
+        if not (abs(X[j]) <= STATE_LIMIT):
+            return j
+    if not math.isfinite(tau_r):
+        return N_STATE
+    if not math.isfinite(tau_l):
+        return N_STATE + 1
+    if not math.isfinite(ext_r):
+        return N_STATE + 2
+    if not math.isfinite(ext_l):
+        return N_STATE + 3
+    for j in range(len(channels)):
+        if not math.isfinite(channels[j]):
+            return N_STATE + 4 + j
+    return -1
+
+
+@kernel_function
+def _suspect(X, tau_r, tau_l, channels):
+    """1.0 when a sample may hold a bad signal (cheap, vectorisable), else 0.0: a NaN or an Inf
+    among the torques and channels makes their sum non-finite."""
+    total = tau_r + tau_l + tuple_sum(channels)
+    return 0.0 if (total - total == 0.0 and tuple_max_abs(X) <= STATE_LIMIT) else 1.0
+
+
+# --- the group loop ---------------------------------------------------------------------------
+
+@kernel_function
+def _controller_stage(W, t, T, ref, schedule, n_sched):
+    """Stage 2 for every lane: the controller, its report channels and the suspect flag."""
+    for i in range(L):
+        X = load_rows(W, W_X, i, N_STATE, L)
+        cos_theta, sin_theta = mvec.cos_sin(X[2])
+        W[W_TRIG + i] = cos_theta
+        W[W_TRIG + L + i] = sin_theta
+        if OPEN_LOOP:
+            tau_r, tau_l = open_loop_torque(schedule[i], n_sched[i], t)
+            channels = ()
+        else:
+            tau_r, tau_l, channels, cm, om, im = cascade_step(
+                t, X, cos_theta, sin_theta, ref, load_rows(W, W_PN, i, N_PARAMS, L),
+                load_rows(W, W_OG, i, N_OG, L), load_rows(W, W_OK, i, N_OK, L),
+                load_rows(W, W_IG, i, N_IG, L), load_rows(W, W_IK, i, N_IK, L),
+                load_rows(W, W_CFG, i, N_CFG, L), load_rows(W, W_CM, i, N_CM, L),
+                load_rows(W, W_OM, i, N_OM, L), load_rows(W, W_IM, i, N_IM, L), T)
+            store_rows(W, W_CM, i, cm, L)
+            store_rows(W, W_OM, i, om, L)
+            store_rows(W, W_IM, i, im, L)
+            store_rows(W, W_CH, i, channels, L)
+        W[W_TAU + i] = tau_r
+        W[W_TAU + L + i] = tau_l
+        W[W_SUSPECT + i] = _suspect(X, tau_r, tau_l, channels)
+
+
+@kernel_function
+def _metrics_stage(W, k, t, T, ref, mcfg):
+    """Stage 3b for every lane still running: fold this sample into the accumulator."""
+    for i in range(L):
+        X = load_rows(W, W_X, i, N_STATE, L)
+        if OPEN_LOOP:
+            pos = math.nan
+            head = math.nan
+        else:
+            pos, head = tracking_error_sample(X[0], X[1], X[2], ref[0], ref[1], ref[2])
+        s_r = W[W_CH + CH_SLIDING_R * L + i] if CH_SLIDING_R >= 0 else math.nan
+        s_l = W[W_CH + CH_SLIDING_L * L + i] if CH_SLIDING_L >= 0 else math.nan
+        guard = W[W_CH + CH_GUARD * L + i] if CH_GUARD >= 0 else math.nan
+        old = load_rows(W, W_ACC, i, N_ACC, L)
+        new = metrics_step(old, k, t, T, pos, head, W[W_TAU + i], W[W_TAU + L + i], X[5], X[6],
+                           s_r, s_l, guard, mcfg)
+        store_rows(W, W_ACC, i, new if W[W_ALIVE + i] != 0.0 else old, L)
+
+
+@kernel_function
+def _plant_stage(W, t, h, substeps, matched):
+    """Stage 4: RK4 substeps under the held torques (plus the external torque) for every lane.
+
+    The angle additions always take the series (``rk4_increments(…, True)``, which vectorises);
+    a lane whose shift exceeded ``SERIES_SHIFT_LIMIT`` has its step redone with the library's
+    cos and sin, as ``rk4_increments(…, False)`` takes them."""
+    half = 0.5 * h
+    for j in range(substeps):
+        tj = t + j * h
+        r0 = matched_term(matched, 0, tj)
+        l0 = matched_term(matched, 1, tj)
+        rh = matched_term(matched, 0, tj + half)
+        lh = matched_term(matched, 1, tj + half)
+        r1 = matched_term(matched, 0, tj + h)
+        l1 = matched_term(matched, 1, tj + h)
+        if L == 1:  # one run: no lanes to keep in step, take the library's trig where needed
+            X = load_rows(W, W_X, 0, N_STATE, L)
+            inc = rk4_increments(load_rows(W, W_P, 0, N_PARAMS, L), W[W_TRIG], W[W_TRIG + 1],
+                                 X[5], X[6], W[W_TAU] + W[W_EXT], W[W_TAU + 1] + W[W_EXT + 1],
+                                 r0, l0, rh, lh, r1, l1, h, False)
+            store_rows(W, W_X, 0, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
+                                   X[4] + inc[4], X[5] + inc[5], X[6] + inc[6]), L)
+            c_next, s_next = sincos_shift(W[W_TRIG], W[W_TRIG + 1], inc[2])
+            W[W_TRIG] = c_next
+            W[W_TRIG + 1] = s_next
+            continue
+        for i in range(L):
+            X = load_rows(W, W_X, i, N_STATE, L)
+            c1 = W[W_TRIG + i]
+            s1 = W[W_TRIG + L + i]
+            inc = rk4_increments(load_rows(W, W_P, i, N_PARAMS, L), c1, s1, X[5], X[6],
+                                 W[W_TAU + i] + W[W_EXT + i], W[W_TAU + L + i] + W[W_EXT + L + i],
+                                 r0, l0, rh, lh, r1, l1, h, True)
+            store_rows(W, W_XN, i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
+                                    X[4] + inc[4], X[5] + inc[5], X[6] + inc[6]), L)
+            c_next, s_next = sincos_shift_series(c1, s1, inc[2])
+            W[W_TRIG_NEXT + i] = c_next
+            W[W_TRIG_NEXT + L + i] = s_next
+            W[W_BIG + i] = 1.0 if inc[7] > SERIES_SHIFT_LIMIT else 0.0
+        for i in range(L):
+            if W[W_BIG + i] != 0.0:  # a fast turn: redo this lane's step as exact arithmetic
+                X = load_rows(W, W_X, i, N_STATE, L)
+                c1 = W[W_TRIG + i]
+                s1 = W[W_TRIG + L + i]
+                inc = rk4_increments(load_rows(W, W_P, i, N_PARAMS, L), c1, s1, X[5], X[6],
+                                     W[W_TAU + i] + W[W_EXT + i],
+                                     W[W_TAU + L + i] + W[W_EXT + L + i],
+                                     r0, l0, rh, lh, r1, l1, h, False)
+                store_rows(W, W_XN, i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2],
+                                        X[3] + inc[3], X[4] + inc[4], X[5] + inc[5],
+                                        X[6] + inc[6]), L)
+                c_next, s_next = sincos_shift(c1, s1, inc[2])
+                W[W_TRIG_NEXT + i] = c_next
+                W[W_TRIG_NEXT + L + i] = s_next
+        for i in range(N_STATE * L):
+            W[W_X + i] = W[W_XN + i]
+        for i in range(2 * L):
+            W[W_TRIG + i] = W[W_TRIG_NEXT + i]
+
+
+@kernel_function
+def _restart_stopped(W):
+    """A stopped lane restarts from its initial state so that it stays finite (it is no longer
+    read)."""
+    for i in range(L):
+        if W[W_ALIVE + i] == 0.0:
+            for j in range(N_STATE):
+                W[W_X + j * L + i] = W[W_X0 + j * L + i]
+            for j in range(N_CM):
+                W[W_CM + j * L + i] = 0.0
+            for j in range(N_OM):
+                W[W_OM + j * L + i] = 0.0
+            for j in range(N_IM):
+                W[W_IM + j * L + i] = 0.0
+            W[W_TAU + i] = 0.0
+            W[W_TAU + L + i] = 0.0
+            W[W_EXT + i] = 0.0
+            W[W_EXT + L + i] = 0.0
+            W[W_TRIG + i] = 1.0
+            W[W_TRIG + L + i] = 0.0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def run_group(W, shared, lanes, recording, out):
+    """Run one lane group whose per-lane inputs are packed in ``W`` (``pack_lane``).
+
+    ``shared`` = (T [s], substeps, n_steps, reference kind, reference vector, matched (4,)),
+    ``lanes`` = (external torque samples (LANES, 2, n) [N m], their (LANES, 3) configuration,
+    open-loop schedules (LANES, n, 3), their row counts (LANES,)), ``recording`` = (decimate
+    (0: no traces), accumulate metrics (bool), metrics configuration, and the trace arrays
+    X (LANES, rows, 7), τ (LANES, rows, 2), τ_ext (LANES, rows, 2), channels (LANES, rows,
+    N_CH)), ``out`` = (rows (LANES,), bad signal (LANES,), final state (LANES, 7), metrics
+    (LANES, N_METRICS)). The loop allocates nothing (compiled without reference counting).
+    """
+    T, substeps, n_steps, ref_kind, refp, matched = shared
+    ext_samples, ext_cfg, schedule, n_sched = lanes
+    decimate, accumulate, mcfg, rec_X, rec_tau, rec_ext, rec_ch = recording
+    out_rows, out_bad, out_X, out_metrics = out
+    has_ext = ext_samples.shape[2] > 0
+    h = T / substeps
+    ref = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+    for k in range(n_steps + 1):
+        t = k * T
+        if not OPEN_LOOP:
+            ref = tracking_reference(ref_kind, refp, t)
+        _controller_stage(W, t, T, ref, schedule, n_sched)
+        n_alive = 0
+        for i in range(L):
+            if W[W_ALIVE + i] == 0.0:
+                continue
+            ext_r = external_torque(ext_samples[i], ext_cfg[i], 0, t) if has_ext else 0.0
+            ext_l = external_torque(ext_samples[i], ext_cfg[i], 1, t) if has_ext else 0.0
+            W[W_EXT + i] = ext_r
+            W[W_EXT + L + i] = ext_l
+            if decimate > 0 and k % decimate == 0:
+                _record(W, i, k // decimate, ext_r, ext_l, rec_X, rec_tau, rec_ext, rec_ch)
+            if W[W_SUSPECT + i] != 0.0 or not (math.isfinite(ext_r) and math.isfinite(ext_l)):
+                bad = first_bad(load_rows(W, W_X, i, N_STATE, L), W[W_TAU + i],
+                                W[W_TAU + L + i], ext_r, ext_l, load_rows(W, W_CH, i, N_CH, L))
+                if bad >= 0:
+                    W[W_ALIVE + i] = 0.0
+                    out_rows[i] = k + 1
+                    out_bad[i] = bad
+                    for j in range(N_STATE):
+                        out_X[i, j] = W[W_X + j * L + i]
+                    continue
+            n_alive += 1
+        if accumulate:
+            _metrics_stage(W, k, t, T, ref, mcfg)
+        if k == n_steps or n_alive == 0:
+            break
+        _restart_stopped(W)
+        _plant_stage(W, t, h, substeps, matched)
+    for i in range(L):
+        if W[W_ALIVE + i] != 0.0:
+            out_rows[i] = n_steps + 1
+            out_bad[i] = -1
+            for j in range(N_STATE):
+                out_X[i, j] = W[W_X + j * L + i]
+        if accumulate and W[W_ACC + i] > 0.0:  # samples accumulated
+            metrics_finalize_into(load_rows(W, W_ACC, i, N_ACC, L), out_metrics[i])
+        else:
+            for j in range(N_METRICS):
+                out_metrics[i, j] = math.nan
+
+
+@kernel_function
+def _record(W, i, row, ext_r, ext_l, rec_X, rec_tau, rec_ext, rec_ch):
+    for j in range(N_STATE):
+        rec_X[i, row, j] = W[W_X + j * L + i]
+    rec_tau[i, row, 0] = W[W_TAU + i]
+    rec_tau[i, row, 1] = W[W_TAU + L + i]
+    rec_ext[i, row, 0] = ext_r
+    rec_ext[i, row, 1] = ext_l
+    for j in range(N_CH):
+        rec_ch[i, row, j] = W[W_CH + j * L + i]
+
+
+# --- packing the inputs of one lane -----------------------------------------------------------
+
+@njit(cache=True)
+def pack_lane(W, i, P, Pn, X0, og, ig, cfg, T):
+    """Write run ``i``'s inputs into lane i of ``W`` (zeros elsewhere in its rows): parameters,
+    initial state, gains and the constants the laws prepare from them, cascade options
+    (guard floor, torque limit, filter) [rad, N m, s]; T [s] is the control period."""
+    for j in range(N_PARAMS):
+        W[W_P + j * L + i] = P[j]
+        W[W_PN + j * L + i] = Pn[j]
+    for j in range(N_STATE):
+        W[W_X0 + j * L + i] = X0[j]
+        W[W_X + j * L + i] = X0[j]
+    for j in range(N_OG):
+        W[W_OG + j * L + i] = og[j]
+    for j in range(N_IG):
+        W[W_IG + j * L + i] = ig[j]
+    for j in range(N_CFG):
+        W[W_CFG + j * L + i] = cfg[j]
+    if not OPEN_LOOP:
+        context = (0.0, T)
+        store_rows(W, W_OK, i, outer_prepare(load_rows(W, W_OG, i, N_OG, L), context), L)
+        context = (0.0, T, cfg[0], cfg[1])
+        store_rows(W, W_IK, i, inner_prepare(load_rows(W, W_IG, i, N_IG, L), context), L)
+    store_rows(W, W_ACC, i, metrics_initial(), L)
+    W[W_TRIG + i] = 1.0
+    W[W_ALIVE + i] = 1.0
+
+
+# --- many runs --------------------------------------------------------------------------------
+
+def _make_batch(parallel: bool):
+    loop = prange if parallel else range
+
+    def run_batch(P, Pn, X0, og, ig, cfg, shared, ext_samples, ext_cfg, schedule, n_sched,
+                  recording, out):
+        """Run every group of ``LANES`` consecutive runs, in parallel threads when compiled so.
+        The per-run arrays (leading axis: runs, a multiple of ``LANES``; the caller pads) are
+        ``run_group``'s, stacked; so are the trace and output arrays of ``recording`` and
+        ``out``."""
+        decimate, accumulate, mcfg, rec_X, rec_tau, rec_ext, rec_ch = recording
+        out_rows, out_bad, out_X, out_metrics = out
+        traces = decimate > 0
+        for g in loop(P.shape[0] // L):
+            a = g * L
+            b = a + L
+            W = np.zeros(N_W)
+            for i in range(L):
+                pack_lane(W, i, P[a + i], Pn[a + i], X0[a + i], og[a + i], ig[a + i],
+                          cfg[a + i], shared[0])
+            group_recording = (decimate, accumulate, mcfg,
+                               rec_X[a:b] if traces else rec_X[:L],
+                               rec_tau[a:b] if traces else rec_tau[:L],
+                               rec_ext[a:b] if traces else rec_ext[:L],
+                               rec_ch[a:b] if traces else rec_ch[:L])
+            run_group(W, shared, (ext_samples[a:b], ext_cfg[a:b], schedule[a:b], n_sched[a:b]),
+                      group_recording, (out_rows[a:b], out_bad[a:b], out_X[a:b],
+                                        out_metrics[a:b]))
+
+    return run_batch
+
+
+run_batch_parallel = njit(cache=True, parallel=True)(_make_batch(True))
+run_batch_serial = njit(cache=True)(_make_batch(False))
+
+
+@njit(cache=True)
+def run_single(P, Pn, X0, og, ig, cfg, shared, lanes, recording, out):
+    """One run in lane 0 (with ``LANES = 1``: the single-run kernel of ``ddmr.sim.simulate``)."""
+    W = np.zeros(N_W)
+    for i in range(L):
+        pack_lane(W, i, P, Pn, X0, og, ig, cfg, shared[0])
+    run_group(W, shared, lanes, recording, out)
