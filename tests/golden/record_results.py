@@ -3,7 +3,8 @@
     python tests/golden/record_results.py            # rewrites tests/golden/results.json
 
 It was run once, on the commit before the law-interface refactor (the commit is stored in the
-file), so that the refactor and every later change that claims "results unchanged" is checked
+file; to rerun it there, check that commit out beside this one and run this script with its
+``src`` first on PYTHONPATH), so that the refactor and every later change that claims "results unchanged" is checked
 bit for bit against what the earlier code computed: for every built-in scenario and for every
 outer × inner controller pairing on six scenarios, the number of samples, the divergence, the
 final state, a SHA-256 digest of the state and torque traces, and every metric of
@@ -62,9 +63,12 @@ def encode(value):
 
 
 def trace_digest(result) -> str:
+    """SHA-256 of the time, state and torque traces, every NaN written as the same NaN (a
+    NaN's sign and payload bits carry no meaning and differ between instruction sequences)."""
     h = hashlib.sha256()
     for arr in (result.t, result.states, result.tau, result.tau_ext):
-        h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+        values = np.ascontiguousarray(arr, dtype=np.float64)
+        h.update(np.where(np.isnan(values), np.nan, values).tobytes())
     return h.hexdigest()
 
 
@@ -131,8 +135,9 @@ def main() -> None:
                            "bad_signal": res.bad_signal}
         batches[case] = entry
     try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=HERE, capture_output=True,
-                                text=True, check=True).stdout.strip()
+        # the commit of the ddmr that computed the results (not of this script's checkout)
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(ddmr.__file__).parent,
+                                capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         commit = None
     data = {"recorded_at_commit": commit, "ddmr_version": ddmr.__version__,

@@ -47,7 +47,7 @@ def _writable(directory: Path) -> bool:
 @lru_cache(maxsize=1)
 def cache_root() -> Path:
     """The directory of this kernel's compiled code (and of its generated compositions)."""
-    from ddmr import __version__
+    from ddmr._version import __version__
 
     user = os.environ.get("NUMBA_CACHE_DIR")
     if user:

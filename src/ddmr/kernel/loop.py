@@ -53,7 +53,8 @@ from ddmr.kernel.model.kinematics import body_velocity, posture_error, wheel_spe
 from ddmr.kernel.model.parameters import D, N_PARAMS, R  # noqa: E402
 from ddmr.kernel.plant import rk4_increments  # noqa: E402
 from ddmr.kernel.references import tracking_reference  # noqa: E402
-from ddmr.kernel.rows import load_rows, store_rows, tuple_max_abs, tuple_sum  # noqa: E402
+from ddmr.kernel.rows import (first_nonfinite, load_rows, store_rows,  # noqa: E402
+                              tuple_get, tuple_max_abs, tuple_sum)
 
 STATE_LIMIT = 1e10  # [state units] a state beyond this in magnitude counts as diverged
 N_METRICS = len(METRIC_NAMES)
@@ -217,7 +218,7 @@ def open_loop_torque(schedule, n_rows, t):
 def first_bad(X, tau_r, tau_l, ext_r, ext_l, channels):
     """Index of the first non-finite or out-of-range signal of a sample in
     (state…, τ_r, τ_l, τ_ext_r, τ_ext_l, channels…), or −1 when all are sound."""
-    for j in range(N_STATE):
+    for j in range(N_STATE):  # X: a UniTuple, whose run-time index numba supports
         if not (abs(X[j]) <= STATE_LIMIT):
             return j
     if not math.isfinite(tau_r):
@@ -228,10 +229,24 @@ def first_bad(X, tau_r, tau_l, ext_r, ext_l, channels):
         return N_STATE + 2
     if not math.isfinite(ext_l):
         return N_STATE + 3
-    for j in range(len(channels)):
-        if not math.isfinite(channels[j]):
-            return N_STATE + 4 + j
-    return -1
+    j = first_nonfinite(channels)
+    return -1 if j < 0 else N_STATE + 4 + j
+
+
+@kernel_function
+def signal_value(X, tau_r, tau_l, ext_r, ext_l, channels, index):
+    """The value of signal ``index`` in the order of ``first_bad``."""
+    if index < N_STATE:
+        return X[index]
+    if index == N_STATE:
+        return tau_r
+    if index == N_STATE + 1:
+        return tau_l
+    if index == N_STATE + 2:
+        return ext_r
+    if index == N_STATE + 3:
+        return ext_l
+    return tuple_get(channels, index - N_STATE - 4)
 
 
 @kernel_function
@@ -382,13 +397,14 @@ def run_group(W, shared, lanes, recording, out):
     open-loop schedules (LANES, n, 3), their row counts (LANES,)), ``recording`` = (decimate
     (0: no traces), accumulate metrics (bool), metrics configuration, and the trace arrays
     X (LANES, rows, 7), τ (LANES, rows, 2), τ_ext (LANES, rows, 2), channels (LANES, rows,
-    N_CH)), ``out`` = (rows (LANES,), bad signal (LANES,), final state (LANES, 7), metrics
+    N_CH)), ``out`` = (samples simulated (LANES,), bad signal (LANES,; −1: none; else its index
+    in ``first_bad``'s order), the bad signal's value (LANES,), final state (LANES, 7), metrics
     (LANES, N_METRICS)). The loop allocates nothing (compiled without reference counting).
     """
     T, substeps, n_steps, ref_kind, refp, matched = shared
     ext_samples, ext_cfg, schedule, n_sched = lanes
     decimate, accumulate, mcfg, rec_X, rec_tau, rec_ext, rec_ch = recording
-    out_rows, out_bad, out_X, out_metrics = out
+    out_rows, out_bad, out_value, out_X, out_metrics = out
     has_ext = ext_samples.shape[2] > 0
     h = T / substeps
     ref = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
@@ -408,12 +424,15 @@ def run_group(W, shared, lanes, recording, out):
             if decimate > 0 and k % decimate == 0:
                 _record(W, i, k // decimate, ext_r, ext_l, rec_X, rec_tau, rec_ext, rec_ch)
             if W[W_SUSPECT + i] != 0.0 or not (math.isfinite(ext_r) and math.isfinite(ext_l)):
-                bad = first_bad(load_rows(W, W_X, i, N_STATE, L), W[W_TAU + i],
-                                W[W_TAU + L + i], ext_r, ext_l, load_rows(W, W_CH, i, N_CH, L))
+                X = load_rows(W, W_X, i, N_STATE, L)
+                channels = load_rows(W, W_CH, i, N_CH, L)
+                bad = first_bad(X, W[W_TAU + i], W[W_TAU + L + i], ext_r, ext_l, channels)
                 if bad >= 0:
                     W[W_ALIVE + i] = 0.0
                     out_rows[i] = k + 1
                     out_bad[i] = bad
+                    out_value[i] = signal_value(X, W[W_TAU + i], W[W_TAU + L + i], ext_r, ext_l,
+                                                channels, bad)
                     for j in range(N_STATE):
                         out_X[i, j] = W[W_X + j * L + i]
                     continue
@@ -428,6 +447,7 @@ def run_group(W, shared, lanes, recording, out):
         if W[W_ALIVE + i] != 0.0:
             out_rows[i] = n_steps + 1
             out_bad[i] = -1
+            out_value[i] = 0.0
             for j in range(N_STATE):
                 out_X[i, j] = W[W_X + j * L + i]
         if accumulate and W[W_ACC + i] > 0.0:  # samples accumulated
@@ -490,7 +510,7 @@ def _make_batch(parallel: bool):
         ``run_group``'s, stacked; so are the trace and output arrays of ``recording`` and
         ``out``."""
         decimate, accumulate, mcfg, rec_X, rec_tau, rec_ext, rec_ch = recording
-        out_rows, out_bad, out_X, out_metrics = out
+        out_rows, out_bad, out_value, out_X, out_metrics = out
         traces = decimate > 0
         for g in loop(P.shape[0] // L):
             a = g * L
@@ -505,8 +525,8 @@ def _make_batch(parallel: bool):
                                rec_ext[a:b] if traces else rec_ext[:L],
                                rec_ch[a:b] if traces else rec_ch[:L])
             run_group(W, shared, (ext_samples[a:b], ext_cfg[a:b], schedule[a:b], n_sched[a:b]),
-                      group_recording, (out_rows[a:b], out_bad[a:b], out_X[a:b],
-                                        out_metrics[a:b]))
+                      group_recording, (out_rows[a:b], out_bad[a:b], out_value[a:b],
+                                        out_X[a:b], out_metrics[a:b]))
 
     return run_batch
 

@@ -14,7 +14,8 @@ from __future__ import annotations
 from numba import errors, types
 from numba.extending import overload
 
-__all__ = ["load_rows", "store_rows", "tuple_sum", "tuple_max_abs"]
+__all__ = ["load_rows", "store_rows", "tuple_sum", "tuple_max_abs", "first_nonfinite",
+           "tuple_get"]
 
 _JIT_OPTIONS = {"forceinline": True, "error_model": "numpy", "_nrt": False}
 
@@ -38,6 +39,17 @@ def tuple_sum(values):  # pragma: no cover - replaced in jit code
 def tuple_max_abs(values):  # pragma: no cover - replaced in jit code
     """max |values| (0.0 for an empty tuple)."""
     return max((abs(v) for v in values), default=0.0)
+
+
+def first_nonfinite(values):  # pragma: no cover - replaced in jit code
+    """Index of the first NaN or infinity among values, or −1."""
+    import math
+    return next((j for j, v in enumerate(values) if not math.isfinite(v)), -1)
+
+
+def tuple_get(values, index):  # pragma: no cover - replaced in jit code
+    """values[index] (NaN when out of range) for a tuple indexed at run time."""
+    return values[index] if 0 <= index < len(values) else float("nan")
 
 
 def _literal(value, what: str) -> int:
@@ -83,3 +95,17 @@ def _tuple_max_abs(values):
     body = "    m = 0.0\n" + "".join(f"    m = max(m, abs(values[{j}]))\n"
                                     for j in range(len(values)))
     return _compile(f"def impl(values):\n{body}    return m\n")
+
+
+@overload(first_nonfinite, jit_options=_JIT_OPTIONS)
+def _first_nonfinite(values):
+    body = "".join(f"    if not math.isfinite(values[{j}]):\n        return {j}\n"
+                   for j in range(len(values)))
+    return _compile(f"import math\ndef impl(values):\n{body}    return -1\n")
+
+
+@overload(tuple_get, jit_options=_JIT_OPTIONS)
+def _tuple_get(values, index):
+    body = "".join(f"    if index == {j}:\n        return values[{j}]\n"
+                   for j in range(len(values)))
+    return _compile(f"import math\ndef impl(values, index):\n{body}    return math.nan\n")

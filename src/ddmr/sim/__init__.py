@@ -1,6 +1,6 @@
-"""Sampled-data simulation: kernel, scenario translation, results."""
+"""Simulation: scenario → kernel inputs → the compiled loop → labelled results."""
 
-from ddmr.sim.results import Divergence, SimResult, SimulationDiverged
+from ddmr.sim.results import Divergence, Record, SimResult, SimulationDiverged
 from ddmr.sim.simulate import simulate
 
-__all__ = ["Divergence", "SimResult", "SimulationDiverged", "simulate"]
+__all__ = ["Divergence", "Record", "SimResult", "SimulationDiverged", "simulate"]

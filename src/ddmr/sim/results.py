@@ -1,15 +1,54 @@
-"""Labelled simulation results."""
+"""Labelled simulation results, and the recording policy that decides what they hold."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from ddmr.model.dynamics import STATE_NAMES, STATE_UNITS
-from ddmr.scenarios.schema import Scenario
+from ddmr.config.schema import Scenario
+from ddmr.kernel.model.dynamics import STATE_NAMES, STATE_UNITS
 
-__all__ = ["SimResult", "Divergence", "SimulationDiverged"]
+__all__ = ["SimResult", "Divergence", "SimulationDiverged", "Record", "TORQUE_NAMES"]
+
+TORQUE_NAMES = ("tau_r", "tau_l", "tau_ext_r", "tau_ext_l")
+
+
+@dataclass(frozen=True)
+class Record:
+    """What a run keeps: every ``every``-th control sample of its traces (1: all of them), or
+    none (``every=None``: metrics only). The metrics are computed from every sample either way.
+
+    Like diffrax's ``SaveAt``: ``Record()`` is full traces, ``Record(every=10)`` keeps one
+    sample in ten (a 1,000 s run then needs a tenth of the memory), ``Record.metrics_only()``
+    keeps the final state and the metrics.
+    """
+
+    every: int | None = 1
+
+    def __post_init__(self) -> None:
+        e = self.every
+        if e is not None and (isinstance(e, bool) or not isinstance(e, (int, np.integer))
+                              or e < 1):
+            raise ValueError(f"Record.every must be None or a positive integer, got {e!r}")
+
+    @classmethod
+    def metrics_only(cls) -> Record:
+        return cls(every=None)
+
+    @classmethod
+    def of(cls, value: Record | int | None) -> Record:
+        """A ``Record`` from itself, an integer ``every`` or None (metrics only)."""
+        return value if isinstance(value, Record) else cls(every=value)
+
+    @property
+    def full(self) -> bool:
+        """Whether every sample is kept."""
+        return self.every == 1
+
+    def rows(self, n_samples: int) -> int:
+        """Trace rows kept of ``n_samples`` control samples."""
+        return 0 if self.every is None else (n_samples - 1) // self.every + 1
 
 
 @dataclass(frozen=True)
@@ -25,13 +64,19 @@ class Divergence:
                 f"t = {self.time:.6g} s")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SimResult:
-    """Traces of one run, sampled at the control instants t_k = k T.
+    """Traces of one run, sampled at the recorded control instants t = k · every · T.
 
     ``states`` columns follow ``STATE_NAMES``; ``tau`` is the applied (held) torque [N m] and
-    ``tau_ext`` the external torque disturbance [N m] per wheel (right, left); ``reports`` are the
-    controller's named signals. A diverged run keeps every row up to and including the bad one.
+    ``tau_ext`` the external torque disturbance [N m] per wheel (right, left); ``reports`` are
+    the controller's named channels. A diverged run keeps every recorded row up to and
+    including the bad sample. ``samples`` is how many control samples the run produced,
+    ``final`` the state at the last of them (recorded or not), ``kernel_metrics`` the metrics
+    the loop accumulated over every sample (None when the traces hold them all: then
+    ``ddmr.analysis.metrics`` computes them from the traces) with the thresholds
+    ``kernel_thresholds`` (position [m], heading [rad], sliding band [rad/s]), ``sliding`` the
+    two channels the sliding metrics read. Results compare equal when every field is equal (NaN equal to NaN).
     """
 
     scenario: Scenario
@@ -44,10 +89,41 @@ class SimResult:
     report_units: tuple[str, ...]
     divergence: Divergence | None = None
     seed_spawn_key: tuple[int, ...] = field(default=())
+    every: int | None = 1
+    samples: int = -1
+    final: np.ndarray | None = None
+    kernel_metrics: np.ndarray | None = None
+    kernel_thresholds: tuple[float, float, float] = (0.01, 0.01, 0.1)
+    sliding: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.samples < 0:
+            object.__setattr__(self, "samples", int(self.t.shape[0]))
+        if self.final is None and self.states.shape[0]:
+            object.__setattr__(self, "final", np.array(self.states[-1]))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SimResult):
+            return NotImplemented
+        for f in fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+                if a is None or b is None or not np.array_equal(a, b, equal_nan=True):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+    __hash__ = None  # type: ignore[assignment]
 
     @property
     def diverged(self) -> bool:
         return self.divergence is not None
+
+    @property
+    def full(self) -> bool:
+        """Whether the traces hold every control sample."""
+        return self.every == 1
 
     @property
     def v(self) -> np.ndarray:
@@ -89,14 +165,16 @@ class SimResult:
         return name in self.signal_units()
 
     def final_state(self) -> dict[str, float]:
-        """The last recorded state, by name."""
-        return {n: float(v) for n, v in zip(STATE_NAMES, self.states[-1])}
+        """The state at the last simulated sample, by name."""
+        final = self.final if self.final is not None else np.full(len(STATE_NAMES), np.nan)
+        return {n: float(v) for n, v in zip(STATE_NAMES, final)}
 
 
 class SimulationDiverged(RuntimeError):
     """Raised by ``simulate(..., raise_on_divergence=True)``; carries the partial result."""
 
     def __init__(self, result: SimResult):
-        assert result.divergence is not None
+        if result.divergence is None:
+            raise ValueError("SimulationDiverged needs a diverged result")
         super().__init__(result.divergence.message())
         self.result = result

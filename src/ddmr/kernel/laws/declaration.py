@@ -129,7 +129,7 @@ class Output:
     doc: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Law:
     """Common part of outer and inner law declarations.
 
@@ -182,14 +182,14 @@ class Law:
         raise KeyError(name)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class OuterLaw(Law):
     """A kinematic law: posture error in, commanded body speeds (v_c, ω_c) out."""
 
     kind = "outer"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class InnerLaw(Law):
     """A dynamic law: wheel-angle errors in, wheel accelerations or torques out.
 

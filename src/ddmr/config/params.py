@@ -1,4 +1,4 @@
-"""Robot parameters (thesis Table 5.1, as interpreted in DESIGN.md) and derived inertias.
+"""Robot parameters (thesis Table 5.1, as interpreted in docs/model.md) and derived inertias.
 
 All quantities are SI: masses [kg], lengths [m], inertias [kg m^2].
 """
@@ -10,15 +10,9 @@ import math
 import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
 
-__all__ = ["RobotParams", "PARAM_INDEX"]
+from ddmr.kernel.model.parameters import BASE_NAMES, PARAM_INDEX, parameter_vector
 
-# Layout of the float64 vector handed to the compiled kernel (see RobotParams.as_array).
-PARAM_INDEX = {
-    "m_c": 0, "m_w": 1, "a": 2, "D": 3, "r": 4, "I_c": 5, "I_m": 6, "I_w": 7,
-    "m": 8, "I": 9, "M11": 10, "M12": 11, "c": 12, "m_v": 13, "I_omega": 14,
-    "Minv11": 15, "Minv12": 16, "k_c": 17,
-}
-N_PARAMS = len(PARAM_INDEX)
+__all__ = ["RobotParams", "PARAM_INDEX"]
 
 
 class RobotParams(BaseModel):
@@ -94,17 +88,4 @@ class RobotParams(BaseModel):
 
     def as_array(self) -> np.ndarray:
         """Parameters and derived quantities as a float64 vector laid out by ``PARAM_INDEX``."""
-        M = self.mass_matrix
-        det = M[0, 0] ** 2 - M[0, 1] ** 2
-        values = {
-            "m_c": self.m_c, "m_w": self.m_w, "a": self.a, "D": self.D, "r": self.r,
-            "I_c": self.I_c, "I_m": self.I_m, "I_w": self.I_w, "m": self.m, "I": self.I,
-            "M11": M[0, 0], "M12": M[0, 1], "c": self.coriolis_coefficient,
-            "m_v": self.translational_inertia, "I_omega": self.rotational_inertia,
-            "Minv11": M[0, 0] / det, "Minv12": -M[0, 1] / det,
-            "k_c": self.coriolis_rate_coefficient,
-        }
-        out = np.empty(N_PARAMS)
-        for name, idx in PARAM_INDEX.items():
-            out[idx] = values[name]
-        return out
+        return parameter_vector(**{name: getattr(self, name) for name in BASE_NAMES})

@@ -17,7 +17,7 @@ import tomli_w
 from pydantic import ValidationError
 
 from ddmr.errors import ScenarioError
-from ddmr.scenarios.schema import Scenario
+from ddmr.config.schema import Scenario
 
 __all__ = ["builtin_names", "builtin_description", "load_scenario", "load_scenario_text",
            "parse_override", "apply_overrides", "scenario_to_toml", "scenario_to_dict",
@@ -26,7 +26,7 @@ __all__ = ["builtin_names", "builtin_description", "load_scenario", "load_scenar
 
 
 def _builtin_dir():
-    return resources.files("ddmr.scenarios").joinpath("builtin")
+    return resources.files("ddmr.config").joinpath("builtin")
 
 
 def builtin_names() -> list[str]:

@@ -2,33 +2,70 @@
 
 Every model forbids unknown keys; every float must be finite unless a field says otherwise.
 Defaults are the thesis's values (Tables 5.1, 5.3, 5.4) so that a scenario file only states what
-differs from the thesis.
+differs from the thesis. The tables of the controller's laws are validated by models generated
+from the laws' declarations (``ddmr.config.laws``), looked up by their ``law`` name in the
+registry (``ddmr.config.registry``), so plug-in laws validate exactly like built-ins.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator,
                       model_validator)
+from pydantic_core import PydanticCustomError, core_schema
 
-from ddmr.params import RobotParams
+from ddmr.config.params import RobotParams
 
 __all__ = [
-    "Scenario", "InitialState", "SimSettings", "Surface", "ThesisOuter", "GftsmcQrInner",
-    "OpenLoopController", "CascadeController", "TorqueStep", "CircleReference",
-    "MatchedUncertainty", "ExternalTorque", "Disturbance",
-    "KanayamaOuter", "SmcOuter", "GftsmAnyOuter", "OuterLaw",
-    "PidInner", "ComputedTorqueInner", "SmcInner", "TsmcInner", "NtsmcInner", "GftExpInner",
-    "SuperTwistingInner", "BacksteppingInner", "InnerLaw",
-    "LineReference", "FigureEightReference", "WaypointsReference", "Reference",
+    "Scenario", "InitialState", "SimSettings", "OpenLoopController", "CascadeController",
+    "TorqueStep", "CircleReference", "MatchedUncertainty", "ExternalTorque", "Disturbance",
+    "LineReference", "FigureEightReference", "WaypointsReference", "Reference", "LawTable",
 ]
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 NonNegFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
-OddInt = Annotated[int, Field(gt=0)]
+
+
+class LawTable:
+    """Annotation of a cascade's ``outer``/``inner`` field: a table validated by the model of
+    the law its ``law`` key names (the registry's default law when absent)."""
+
+    def __init__(self, kind: str):
+        self.kind = kind
+
+    def __get_pydantic_core_schema__(self, source, handler):
+        kind = self.kind
+
+        def validate(value):
+            from ddmr.config import registry
+            from ddmr.config.laws import LawConfig, law_model
+            from ddmr.errors import UserError
+
+            if value is None:
+                value = {}
+            if isinstance(value, LawConfig):
+                value = value.model_dump(mode="python")
+            if not isinstance(value, dict):
+                raise PydanticCustomError("law_table", "expected a table of the law's gains")
+            name = value.get("law", registry.DEFAULT_OUTER if kind == "outer"
+                             else registry.DEFAULT_INNER)
+            try:
+                law = (registry.outer_law(name) if kind == "outer"
+                       else registry.inner_law(str(name)))
+            except UserError as exc:
+                raise PydanticCustomError("unknown_law", str(exc)) from None
+            if kind == "inner" and name in registry.inner_presets():
+                raise PydanticCustomError(
+                    "law_preset", f"{name!r} names a preset, not a law: write law = "
+                    f"{law.name!r} and set its gains (or use controller_config({name!r}))")
+            return law_model(law).model_validate({**value, "law": law.name})
+
+        return core_schema.no_info_plain_validator_function(
+            validate, serialization=core_schema.plain_serializer_function_ser_schema(
+                lambda v: v.model_dump(mode="python")))
 
 
 class _Strict(BaseModel):
@@ -73,217 +110,6 @@ class SimSettings(_Strict):
         return int(round(self.t_final / self.control_period))
 
 
-class Surface(_Strict):
-    """GFT sliding-surface gains (eq 2.34): α, β, η₁, η₂ > 0, ε ≥ 0, 0 < δ < 1."""
-
-    alpha: PositiveFloat = 5.0
-    beta: PositiveFloat = 1.0
-    eta1: PositiveFloat = 1.2
-    eta2: PositiveFloat = 1.4
-    epsilon: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 1.0
-    delta: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.6
-
-    def as_tuple(self) -> tuple[float, ...]:
-        return (self.alpha, self.beta, self.eta1, self.eta2, self.epsilon, self.delta)
-
-
-class ThesisOuter(_Strict):
-    """The thesis's GFTSM kinematic law (eq 4.18)."""
-
-    law: Literal["thesis-gftsm"] = "thesis-gftsm"
-    rotational: Surface = Surface()
-    translational: Surface = Surface(alpha=10.0)
-
-
-class GftsmcQrInner(_Strict):
-    """The thesis's per-wheel GFTSMC with the quick reaching law (eqs 4.23-4.30, corrected)."""
-
-    law: Literal["gftsmc-qr"] = "gftsmc-qr"
-    variant: Literal["corrected", "thesis-literal"] = "corrected"
-    surface: Surface = Surface()
-    k1: PositiveFloat = 2.0
-    k2: PositiveFloat = 3.0
-    f0: PositiveFloat = 0.5
-    f1: PositiveFloat = 1.3
-    f2: PositiveFloat = 0.5
-    rho: Annotated[int, Field(gt=0)] = 600
-    lam: PositiveFloat = 400.0
-    sigma: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 0.5
-    rho_max: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 10.0
-
-    @field_validator("rho")
-    @classmethod
-    def _even(cls, value: int) -> int:
-        if value % 2:
-            raise ValueError(f"must be a positive even integer, got {value}")
-        return value
-
-
-class KanayamaOuter(_Strict):
-    """Kanayama et al. (1990): v_c = v_d cos θ_e + k_x x_e, ω_c = ω_d + v_d (k_y y_e + k_θ sin θ_e).
-
-    Gains k_x [1/s], k_y [1/m²], k_θ [1/m]; defaults tuned once on the thesis circle
-    (docs/controllers.md)."""
-
-    law: Literal["kanayama"] = "kanayama"
-    k_x: PositiveFloat = 5.0
-    k_y: PositiveFloat = 6.25
-    k_theta: PositiveFloat = 5.0
-
-
-class SmcOuter(_Strict):
-    """Classical kinematic SMC with boundary layers (Yang & Kim 1999 style): surfaces
-    s₁ = x_e, s₂ = θ_e + arctan(k₀ y_e), reaching ṡᵢ = −qᵢ sᵢ − pᵢ sat(sᵢ/φᵢ).
-
-    k₀ [1/m], q₁, q₂ [1/s], p₁ [m/s], p₂ [rad/s], φ₁ [m], φ₂ [rad] (boundary-layer widths;
-    φ = 0 gives sign)."""
-
-    law: Literal["smc"] = "smc"
-    k0: PositiveFloat = 2.5
-    q1: PositiveFloat = 2.5
-    p1: NonNegFloat = 0.5
-    phi1: NonNegFloat = 0.05
-    q2: PositiveFloat = 2.5
-    p2: NonNegFloat = 1.0
-    phi2: NonNegFloat = 0.05
-
-
-class GftsmAnyOuter(_Strict):
-    """GFTSM kinematic law for any ω_d (new; docs/controllers.md): surfaces σ_x = x_e,
-    σ_θ = θ_e + arctan(k₀ y_e), N = 1 + (k₀ y_e)²,
-    v_c = v_d cos θ_e + G_trans(x_e), ω_c = ω_d + k₀(v_d sin θ_e − ω_d x_e)/N + G_rot(σ_θ).
-    k₀ [1/m]; the surfaces default to the thesis's (Table 5.3)."""
-
-    law: Literal["gftsm-any"] = "gftsm-any"
-    rotational: Surface = Surface()
-    translational: Surface = Surface(alpha=10.0)
-    k0: PositiveFloat = 4.0
-
-
-class PidInner(_Strict):
-    """Model-free PID on each wheel's speed error ė = φ̇_d − φ̇:
-    τ = k_p ė + k_i ∫ė dt + k_d (φ̈_d − φ̈_filtered), with clamping anti-windup at the torque
-    limit. k_p [N m s/rad], k_i [N m/rad], k_d [N m s²/rad], filter [s] on the measured φ̈."""
-
-    law: Literal["pid"] = "pid"
-    kp: PositiveFloat = 1.5
-    ki: NonNegFloat = 9.375
-    kd: NonNegFloat = 0.0
-    filter: NonNegFloat = 0.002
-
-
-class ComputedTorqueInner(_Strict):
-    """Computed-torque PD: τ = M̄(φ̈_d + k_d ė + k_p e) + V̄η; k_p [1/s²], k_d [1/s]."""
-
-    law: Literal["computed-torque"] = "computed-torque"
-    kp: PositiveFloat = 400.0
-    kd: PositiveFloat = 40.0
-
-
-class SmcInner(_Strict):
-    """Classical SMC (Slotine & Li 1991): s = ė + λe,
-    τ = M̄(φ̈_d + λė + k s + η sat(s/φ)) + V̄η; φ = boundary_layer [rad/s], 0 gives sign(s).
-    λ [1/s], k [1/s], η [rad/s²]."""
-
-    law: Literal["smc"] = "smc"
-    lam: PositiveFloat = 40.0
-    k: NonNegFloat = 10.0
-    eta: NonNegFloat = 10.5
-    boundary_layer: NonNegFloat = 0.05
-
-
-class TsmcInner(_Strict):
-    """Terminal SMC: s = ė + β|e|^{q/p} sign e (q < p odd),
-    τ = M̄(φ̈_d + β(q/p)|e|^{q/p−1}ė + k s + η sat(s/φ)) + V̄η, |e| floored at the cascade's
-    guard_floor in |e|^{q/p−1} (counted like the GFT guard)."""
-
-    law: Literal["tsmc"] = "tsmc"
-    beta: PositiveFloat = 20.0
-    q: OddInt = 3
-    p: OddInt = 5
-    k: NonNegFloat = 10.0
-    eta: NonNegFloat = 10.5
-    boundary_layer: NonNegFloat = 0.0
-
-    @model_validator(mode="after")
-    def _exponent(self) -> TsmcInner:
-        if self.q % 2 == 0 or self.p % 2 == 0 or not self.q < self.p:
-            raise ValueError(f"q and p must be odd with q < p, got q={self.q}, p={self.p}")
-        return self
-
-
-class NtsmcInner(_Strict):
-    """Non-singular terminal SMC (Feng, Yu & Man 2002): s = e + (1/β)|ė|^{p/q} sign ė,
-    1 < p/q < 2 (p, q odd); τ = M̄(φ̈_d + β(q/p)|ė|^{2−p/q} sign ė + k s + η sat(s/φ)) + V̄η."""
-
-    law: Literal["ntsmc"] = "ntsmc"
-    beta: PositiveFloat = 40.0
-    p: OddInt = 5
-    q: OddInt = 3
-    k: NonNegFloat = 20.0
-    eta: NonNegFloat = 10.5
-    boundary_layer: NonNegFloat = 0.0
-
-    @model_validator(mode="after")
-    def _exponent(self) -> NtsmcInner:
-        if self.q % 2 == 0 or self.p % 2 == 0 or not 1.0 < self.p / self.q < 2.0:
-            raise ValueError(f"p and q must be odd with 1 < p/q < 2, got p={self.p}, q={self.q}")
-        return self
-
-
-class GftExpInner(_Strict):
-    """The thesis GFT surface s = ė + G(e) with a plain exponential reaching law
-    ṡ = −k s − η sign s: τ = M̄(φ̈_d + G′(e)ė + k s + η sign s) + V̄η. k [1/s], η [rad/s²]."""
-
-    law: Literal["gft-exp"] = "gft-exp"
-    surface: Surface = Surface()
-    k: NonNegFloat = 10.0
-    eta: NonNegFloat = 10.5
-
-
-class SuperTwistingInner(_Strict):
-    """Super-twisting (Levant 1993) on s = ė + λe:
-    τ = M̄(φ̈_d + λė + k₁|s|^{1/2} sign s + w) + V̄η, ẇ = k₂ sign s.
-    λ [1/s], k₁ [(rad/s)^{1/2}/s], k₂ [rad/s³]."""
-
-    law: Literal["super-twisting"] = "super-twisting"
-    lam: PositiveFloat = 40.0
-    k1: PositiveFloat = 30.0
-    k2: PositiveFloat = 220.0
-
-
-class BacksteppingInner(_Strict):
-    """Torque-level backstepping (Fierro & Lewis 1997): computed torque on body velocities,
-    a = (v̇_c + k_v (v_c − v), ω̇_c + k_ω (ω_c − ω)) mapped to wheel accelerations, τ = M̄ u + V̄η.
-    k_v, k_ω [1/s]."""
-
-    law: Literal["backstepping"] = "backstepping"
-    k_v: PositiveFloat = 50.0
-    k_omega: PositiveFloat = 50.0
-
-
-def _law_discriminator(default: str):
-    def pick(value):
-        if isinstance(value, dict):
-            return value.get("law", default)
-        return getattr(value, "law", default)
-    return pick
-
-
-OuterLaw = Annotated[
-    Union[Annotated[ThesisOuter, Tag("thesis-gftsm")], Annotated[KanayamaOuter, Tag("kanayama")],
-          Annotated[SmcOuter, Tag("smc")], Annotated[GftsmAnyOuter, Tag("gftsm-any")]],
-    Discriminator(_law_discriminator("thesis-gftsm"))]
-InnerLaw = Annotated[
-    Union[Annotated[GftsmcQrInner, Tag("gftsmc-qr")], Annotated[PidInner, Tag("pid")],
-          Annotated[ComputedTorqueInner, Tag("computed-torque")], Annotated[SmcInner, Tag("smc")],
-          Annotated[TsmcInner, Tag("tsmc")], Annotated[NtsmcInner, Tag("ntsmc")],
-          Annotated[GftExpInner, Tag("gft-exp")],
-          Annotated[SuperTwistingInner, Tag("super-twisting")],
-          Annotated[BacksteppingInner, Tag("backstepping")]],
-    Discriminator(_law_discriminator("gftsmc-qr"))]
-
-
 class TorqueStep(_Strict):
     """From time t [s] on, hold torques torque_right, torque_left [N m]."""
 
@@ -304,6 +130,8 @@ class OpenLoopController(_Strict):
 class CascadeController(_Strict):
     """Outer kinematic law feeding an inner dynamic law (thesis Fig 4.1).
 
+    ``outer``, ``inner``: the laws' tables, each with a ``law`` name (default: the thesis's
+    laws) and that law's gains (docs/controllers.md).
     ``model``: the robot parameters the controller believes in (default: the plant's).
     ``torque_limit`` [N m]: actuator saturation (inf: none). ``guard_floor``: floor on |e| [rad]
     in G′(e)'s δ|e|^{δ−1}. ``derivative_filter`` [s]: time constant of the filtered derivative
@@ -311,8 +139,8 @@ class CascadeController(_Strict):
     """
 
     type: Literal["cascade"] = "cascade"
-    outer: OuterLaw = ThesisOuter()
-    inner: InnerLaw = GftsmcQrInner()
+    outer: Annotated[Any, LawTable("outer")] = None
+    inner: Annotated[Any, LawTable("inner")] = None
     model: RobotParams | None = None
     torque_limit: Annotated[float, Field(gt=0.0)] = math.inf
     guard_floor: PositiveFloat = 1e-4

@@ -1,7 +1,7 @@
-"""Disturbances of thesis Table 5.4.
+"""Disturbances of thesis Table 5.4: what the kernel needs to evaluate them, drawn here.
 
-* Matched uncertainty ρ(t) = A sin(f t) [rad/s²] on each wheel's acceleration; evaluated inside
-  the plant's right-hand side by the kernel (``ddmr.sim.engine``).
+* Matched uncertainty ρ(t) = A sin(f t) [rad/s²] on each wheel's acceleration; evaluated at
+  every RK4 stage by the kernel (``ddmr.kernel.disturbances``).
 * External Gaussian torque [N m]: mean μ, variance σ², one sample per ``hold_time`` (Simulink's
   Random Number block with sample time 0.1 s), switched on at ``t_on_right`` / ``t_on_left``.
 

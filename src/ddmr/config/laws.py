@@ -1,0 +1,115 @@
+"""The pydantic model of a law's table (``[controller.outer]``, ``[controller.inner]``),
+generated from the law's declaration (``ddmr.kernel.laws.declaration``).
+
+Each declared gain becomes a field with its default and valid range; dotted names
+(``surface.alpha``) become nested tables. Integers must be integers (with the declared parity),
+choices one of their names. The law's own cross-field rule (``Law.check``) runs last. The model
+knows how to hand its values to the kernel (``kernel_gains``).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator, model_validator
+
+from ddmr.kernel.laws.declaration import Gain, Law
+
+__all__ = ["LawConfig", "law_model", "kernel_gains", "gain_values"]
+
+
+class LawConfig(BaseModel):
+    """Base class of every generated law model (and of its nested groups)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def _field(gain: Gain) -> tuple[Any, Any]:
+    if gain.choices:
+        return Literal[gain.choices], gain.default  # type: ignore[valid-type]
+    constraints: dict[str, Any] = {}
+    if gain.low > -math.inf:
+        constraints["gt" if gain.low_open else "ge"] = gain.low
+    if gain.high < math.inf:
+        constraints["lt" if gain.high_open else "le"] = gain.high
+    if gain.integer is not None:
+        return Annotated[int, Field(description=gain.doc, **constraints)], gain.default
+    return (Annotated[float, Field(allow_inf_nan=False, description=gain.doc, **constraints)],
+            gain.default)
+
+
+def _parity_validator(names_rules: dict[str, str]):
+    def check(cls, value, info):
+        rule = names_rules.get(info.field_name)
+        if rule == "even" and value % 2:
+            raise ValueError(f"must be an even integer, got {value}")
+        if rule == "odd" and value % 2 == 0:
+            raise ValueError(f"must be an odd integer, got {value}")
+        return value
+    return check
+
+
+def _group_model(name: str, gains: list[tuple[str, Gain]]) -> type[LawConfig]:
+    """A (nested) model for gains given as (local name, gain); local names may be dotted."""
+    fields: dict[str, Any] = {}
+    groups: dict[str, list[tuple[str, Gain]]] = {}
+    parity = {}
+    for local, gain in gains:
+        head, dot, rest = local.partition(".")
+        if dot:
+            groups.setdefault(head, []).append((rest, gain))
+        else:
+            fields[local] = _field(gain)
+            if gain.integer in ("even", "odd"):
+                parity[local] = gain.integer
+    for head, members in groups.items():
+        sub = _group_model(f"{name}_{head}", members)
+        fields[head] = (sub, sub())
+    validators = {}
+    if parity:
+        validators["_parity"] = field_validator(*parity)(_parity_validator(parity))
+    return create_model(name, __base__=LawConfig, __validators__=validators, **fields)
+
+
+@lru_cache(maxsize=None)
+def _law_model(law: Law) -> type[LawConfig]:
+    title = "".join(part.capitalize() for part in law.name.replace("+", "-").split("-"))
+    base = _group_model(f"{title}{law.kind.capitalize()}Law", [(g.name, g) for g in law.gains])
+
+    def check(self):
+        if law.check is not None:
+            message = law.check(gain_values(law, self))
+            if message:
+                raise ValueError(message)
+        return self
+
+    return create_model(
+        base.__name__, __base__=base, __doc__=f"{law.title} ({law.kind} law {law.name!r}).",
+        __validators__={"_law_check": model_validator(mode="after")(check)},
+        law=(Literal[law.name], law.name))  # type: ignore[valid-type]
+
+
+def law_model(law: Law) -> type[LawConfig]:
+    """The pydantic model that validates ``law``'s table (cached per law object)."""
+    return _law_model(law)
+
+
+def _lookup(config: Any, dotted: str) -> Any:
+    value = config
+    for part in dotted.split("."):
+        value = getattr(value, part)
+    return value
+
+
+def gain_values(law: Law, config: Any) -> dict[str, Any]:
+    """Gain name (dotted) -> the validated value, for every declared gain."""
+    return {g.name: _lookup(config, g.name) for g in law.gains}
+
+
+def kernel_gains(law: Law, config: Any) -> np.ndarray:
+    """The gains as the kernel's float vector, in declaration order."""
+    return np.array([g.kernel_value(_lookup(config, g.name)) for g in law.gains],
+                    dtype=np.float64)

@@ -1,0 +1,118 @@
+"""Translate a validated ``Scenario`` into the arrays the compiled loop takes.
+
+``build_inputs`` resolves the scenario's laws in the registry, lays out their gains, draws the
+seeded disturbance samples and returns a ``RunInputs``; ``RunInputs.composition`` names the
+compiled loop it needs (``ddmr.kernel.assemble``) and ``shared_key`` what runs must have in
+common to share a lane group (time axis, reference, matched uncertainty).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from types import ModuleType
+
+import numpy as np
+
+from ddmr.config import registry
+from ddmr.config.laws import kernel_gains
+from ddmr.config.schema import CascadeController, OpenLoopController, Scenario
+from ddmr.kernel import assemble
+from ddmr.kernel.laws.declaration import InnerLaw, OuterLaw
+from ddmr.kernel.references import REFERENCE_KINDS
+from ddmr.sim.disturbances import external_torque_samples, matched_vector
+
+__all__ = ["RunInputs", "build_inputs"]
+
+
+@dataclass(frozen=True, eq=False)
+class RunInputs:
+    """Everything one run's kernel call needs, as arrays (SI units).
+
+    P, Pn: plant and controller-model parameters (``ddmr.kernel.model.parameters``); X0: initial
+    state; outer_gains, inner_gains: the laws' gains in declaration order; cascade: (guard
+    floor [rad], torque limit [N m], derivative filter [s]); T [s], substeps, n_steps; the
+    reference kind and vector; matched: (A_r, f_r, A_l, f_l) of ρ(t); ext_samples (2, n) [N m]
+    and ext_cfg (hold [s], t_on_r [s], t_on_l [s]); schedule (rows, 3) of an open loop.
+    """
+
+    outer: OuterLaw
+    inner: InnerLaw
+    open_loop: bool
+    P: np.ndarray
+    Pn: np.ndarray
+    X0: np.ndarray
+    outer_gains: np.ndarray
+    inner_gains: np.ndarray
+    cascade: np.ndarray
+    T: float
+    substeps: int
+    n_steps: int
+    ref_kind: int
+    refp: np.ndarray
+    matched: np.ndarray
+    ext_samples: np.ndarray
+    ext_cfg: np.ndarray
+    schedule: np.ndarray
+
+    def composition(self, lanes: int = 1) -> ModuleType:
+        """The compiled loop of this run's controller with ``lanes`` lanes."""
+        return assemble.composition(self.outer, self.inner, open_loop=self.open_loop,
+                                    lanes=lanes)
+
+    @cached_property
+    def composition_key(self) -> tuple:
+        return (id(self.outer), id(self.inner), self.open_loop)
+
+    @cached_property
+    def shared_key(self) -> tuple:
+        """What the runs of one kernel call must share."""
+        return (self.composition_key, self.T, self.substeps, self.n_steps, self.ref_kind,
+                self.refp.tobytes(), self.matched.tobytes())
+
+    def shared(self) -> tuple:
+        return (self.T, self.substeps, self.n_steps, self.ref_kind, self.refp, self.matched)
+
+
+def _schedule(ctrl: OpenLoopController) -> np.ndarray:
+    rows = [(0.0, ctrl.torque_right, ctrl.torque_left)]
+    rows += [(s.t, s.torque_right, s.torque_left) for s in sorted(ctrl.steps, key=lambda s: s.t)]
+    return np.array(rows, dtype=np.float64)
+
+
+def build_inputs(scenario: Scenario, seed: int | np.random.SeedSequence | None = None
+                 ) -> RunInputs:
+    """Kernel inputs for ``scenario``; ``seed`` overrides the scenario's seed (sweeps pass a
+    spawned ``SeedSequence``)."""
+    ctrl = scenario.controller
+    if isinstance(ctrl, CascadeController):
+        outer = registry.outer_law(ctrl.outer.law)
+        inner = registry.inner_law(ctrl.inner.law)
+        og = kernel_gains(outer, ctrl.outer)
+        ig = kernel_gains(inner, ctrl.inner)
+        cascade = np.array([ctrl.guard_floor, ctrl.torque_limit, ctrl.derivative_filter])
+        schedule = np.zeros((0, 3))
+        open_loop = False
+    else:
+        outer = registry.outer_law(registry.DEFAULT_OUTER)
+        inner = registry.inner_law(registry.DEFAULT_INNER)
+        og = np.zeros(len(outer.gains))
+        ig = np.zeros(len(inner.gains))
+        cascade = np.array([1e-4, math.inf, 0.0])
+        schedule = _schedule(ctrl)
+        open_loop = True
+    ref = scenario.reference
+    ext = scenario.disturbance.external
+    matched = scenario.disturbance.matched
+    samples = external_torque_samples(ext.variance, ext.mean, ext.hold_time, scenario.sim.t_final,
+                                      scenario.seed if seed is None else seed)
+    return RunInputs(
+        outer=outer, inner=inner, open_loop=open_loop, P=scenario.robot.as_array(),
+        Pn=scenario.controller_model.as_array(),
+        X0=np.array(scenario.initial.as_tuple(), dtype=np.float64), outer_gains=og,
+        inner_gains=ig, cascade=cascade, T=float(scenario.sim.control_period),
+        substeps=int(scenario.sim.substeps), n_steps=int(scenario.sim.n_steps),
+        ref_kind=REFERENCE_KINDS[ref.type], refp=np.asarray(ref.as_vector(), dtype=np.float64),
+        matched=matched_vector(matched.amplitude, matched.frequency), ext_samples=samples,
+        ext_cfg=np.array([ext.hold_time, ext.t_on_right, ext.t_on_left]), schedule=schedule)
