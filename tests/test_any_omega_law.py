@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from ddmr.control.outer import OUTER_LAWS, outer_command, posture_error
-from ddmr.control.registry import controller_config
+from ddmr.config.registry import controller_config
 from ddmr.control.surfaces import gft, surface_vector
-from ddmr.scenarios.schema import (CircleReference, FigureEightReference, InitialState,
+from ddmr.config.schema import (CircleReference, FigureEightReference, InitialState,
                                    LineReference, Scenario, SimSettings)
 from ddmr.sim.setup import build_inputs
 from ddmr.sim.simulate import simulate
-from ddmr.trajectories import REFERENCE_KINDS, reference_state
+from ddmr.kernel.references import REFERENCE_KINDS, reference_state
 
 CASES = {
     "cw-circle": (CircleReference(omega=-1.0), [(0, 0, 0), (1, 1, 0), (2, 1, math.pi / 6)]),

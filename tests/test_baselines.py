@@ -14,10 +14,10 @@ from ddmr.control.inner import INNER_LAWS, inner_command
 from ddmr.control.inner_baselines import (ntsmc_acceleration, pid_torque, smc_acceleration,
                                           super_twisting_acceleration, tsmc_acceleration)
 from ddmr.control.outer import OUTER_LAWS, outer_command
-from ddmr.control.registry import (ALIASES, INNER_NAMES, OUTER_NAMES, available_controllers,
+from ddmr.config.registry import (ALIASES, INNER_NAMES, OUTER_NAMES, available_controllers,
                                    controller_config, split_name)
-from ddmr.params import RobotParams
-from ddmr.scenarios.schema import (CascadeController, Disturbance, ExternalTorque, GftsmcQrInner,
+from ddmr.config.params import RobotParams
+from ddmr.config.schema import (CascadeController, Disturbance, ExternalTorque, GftsmcQrInner,
                                    InitialState, KanayamaOuter, MatchedUncertainty,
                                    Scenario, SimSettings, SmcInner, ThesisOuter, TsmcInner,
                                    NtsmcInner)

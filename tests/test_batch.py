@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from ddmr.errors import ScenarioError
-from ddmr.metrics import METRIC_NAMES, compute_metrics
-from ddmr.scenarios import load_scenario
+from ddmr.analysis.metrics import METRIC_NAMES, compute_metrics
+from ddmr.config import load_scenario
 from ddmr.sim import simulate
 from ddmr.sim.batch import FAST_ATOL, FAST_RTOL, scenario_for, simulate_batch
 
@@ -172,8 +172,8 @@ def test_bad_variation_names_the_key(nominal_fixed):
 
 
 def test_sectionwise_validation_equals_whole_validation(nominal_fixed):
-    from ddmr.scenarios import scenario_to_dict
-    from ddmr.scenarios.schema import Scenario
+    from ddmr.config import scenario_to_dict
+    from ddmr.config.schema import Scenario
 
     overrides = {"initial.x": 0.25, "robot.m_c": 6.6, "controller.model.I_c": 2.5,
                  "disturbance.matched.amplitude": 2.0, "controller.inner.k1": 3.0}

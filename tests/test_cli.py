@@ -13,9 +13,9 @@ import pytest
 from typer.testing import CliRunner
 
 from ddmr.cli import app
-from ddmr.metrics import compute_metrics
-from ddmr.model.dynamics import STATE_NAMES
-from ddmr.scenarios import builtin_description, builtin_names, load_scenario, load_scenario_text
+from ddmr.analysis.metrics import compute_metrics
+from ddmr.kernel.model.dynamics import STATE_NAMES
+from ddmr.config import builtin_description, builtin_names, load_scenario, load_scenario_text
 from ddmr.sim import simulate
 
 DDMR = [sys.executable, "-c", "from ddmr.cli import main; main()"]

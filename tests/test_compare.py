@@ -13,11 +13,11 @@ import tomllib
 import pytest
 
 import ddmr
-from ddmr import compare as cmp
-from ddmr.control.registry import controller_config
-from ddmr.metrics import compute_metrics
-from ddmr.params import RobotParams
-from ddmr.scenarios import load_scenario, load_scenario_text
+from ddmr.studies import compare as cmp
+from ddmr.config.registry import controller_config
+from ddmr.analysis.metrics import compute_metrics
+from ddmr.config.params import RobotParams
+from ddmr.config import load_scenario, load_scenario_text
 from ddmr.sim import simulate
 
 TAU_LIMIT = 50.0  # [N m] saturation of the deliberately limited thesis controller

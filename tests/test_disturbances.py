@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from ddmr.disturbances import as_seed_sequence, external_torque_samples, matched_vector
-from ddmr.scenarios.schema import Disturbance, ExternalTorque, MatchedUncertainty
-from ddmr.scenarios.schema import OpenLoopController, Scenario, SimSettings, TorqueStep
+from ddmr.sim.disturbances import as_seed_sequence, external_torque_samples, matched_vector
+from ddmr.config.schema import Disturbance, ExternalTorque, MatchedUncertainty
+from ddmr.config.schema import OpenLoopController, Scenario, SimSettings, TorqueStep
 from ddmr.sim import simulate
 
 N = 100_000  # samples per wheel for the statistical tests

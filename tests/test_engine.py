@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from ddmr.model.dynamics import STATE_NAMES, kinetic_energy
-from ddmr.params import RobotParams
-from ddmr.scenarios import load_scenario
-from ddmr.scenarios.schema import (InitialState, OpenLoopController, Scenario, SimSettings,
+from ddmr.kernel.model.dynamics import STATE_NAMES, kinetic_energy
+from ddmr.config.params import RobotParams
+from ddmr.config import load_scenario
+from ddmr.config.schema import (InitialState, OpenLoopController, Scenario, SimSettings,
                                    TorqueStep)
 from ddmr.sim.engine import STATE_LIMIT
 from ddmr.sim.setup import build_inputs
@@ -173,7 +173,7 @@ def test_heading_trig_carried_through_a_control_period_matches_the_heading():
     given, so a control period calls the library once (``advance_period``). Over four substeps,
     for slow turns (series shift) and fast ones (|Δθ| > SERIES_SHIFT_LIMIT: library shift), the
     carried values stay within 2e-15 of math.cos/sin of the integrated θ."""
-    from ddmr.model.dynamics import SERIES_SHIFT_LIMIT
+    from ddmr.kernel.model.dynamics import SERIES_SHIFT_LIMIT
     from ddmr.sim.engine import rk4_step
 
     P = RobotParams(a=0.1).as_array()

@@ -15,10 +15,10 @@ import sympy
 from ddmr.control.inner import VARIANT_CORRECTED, VARIANT_THESIS_LITERAL, gftsmc_qr_acceleration
 from ddmr.control.reaching import reaching_vector
 from ddmr.control.surfaces import surface_vector
-from ddmr.model.dynamics import coriolis_torque, mass_times, wheel_acceleration
-from ddmr.params import RobotParams
-from ddmr.scenarios.schema import CascadeController, CircleReference, GftsmcQrInner
-from ddmr.scenarios.schema import InitialState, Scenario, SimSettings
+from ddmr.kernel.model.dynamics import coriolis_torque, mass_times, wheel_acceleration
+from ddmr.config.params import RobotParams
+from ddmr.config.schema import CascadeController, CircleReference, GftsmcQrInner
+from ddmr.config.schema import InitialState, Scenario, SimSettings
 from ddmr.sim import simulate
 
 INNER = (5.0, 1.0, 1.2, 1.4, 1.0, 0.6)  # Table 5.3 (α, β, η₁, η₂, ε, δ)

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import ddmr
-from ddmr import io
+from ddmr.sim import files as io
 from ddmr.errors import UserError
-from ddmr.model.dynamics import STATE_NAMES
-from ddmr.scenarios import load_scenario, load_scenario_text
+from ddmr.kernel.model.dynamics import STATE_NAMES
+from ddmr.config import load_scenario, load_scenario_text
 from ddmr.sim import simulate
 
 

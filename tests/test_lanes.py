@@ -11,8 +11,8 @@ import pytest
 from numba import njit
 
 from ddmr import vecmath
-from ddmr.control.registry import controller_config
-from ddmr.scenarios import load_scenario
+from ddmr.config.registry import controller_config
+from ddmr.config import load_scenario
 from ddmr.sim import batch as batch_module
 from ddmr.sim.batch import FAST_ATOL, FAST_RTOL, simulate_batch
 from ddmr.sim.lanes import LANES

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from ddmr.control.surfaces import gft, surface_vector
-from ddmr.metrics import (
+from ddmr.analysis.metrics import (
     METRIC_NAMES, N_ACC, SLIDING_METRICS, TRACKING_METRICS, accumulate_trace, compute_metrics,
     finite_time_bound, metrics_config, metrics_finalize, metrics_finalize_into, metrics_init,
     metrics_dict, metrics_update, spectral_share, tracking_error_sample,
 )
-from ddmr.scenarios.schema import (
+from ddmr.config.schema import (
     CascadeController, InitialState, OpenLoopController, Scenario, SimSettings,
 )
 from ddmr.sim import simulate

@@ -17,16 +17,16 @@ import pytest
 
 sp = pytest.importorskip("sympy")
 
-import ddmr.params  # noqa: E402
-from ddmr.model import derivation, dynamics  # noqa: E402
-from ddmr.model.dynamics import (  # noqa: E402
+import ddmr.config.params  # noqa: E402
+from ddmr.kernel.model import derivation, dynamics  # noqa: E402
+from ddmr.kernel.model.dynamics import (  # noqa: E402
     body_acceleration, coriolis_torque, kinetic_energy, sincos_shift, state_derivative,
     wheel_acceleration,
 )
-from ddmr.model.kinematics import (  # noqa: E402
+from ddmr.kernel.model.kinematics import (  # noqa: E402
     body_velocity, com_velocity, wheel_speeds, wrap_angle,
 )
-from ddmr.params import PARAM_INDEX, RobotParams  # noqa: E402
+from ddmr.config.params import PARAM_INDEX, RobotParams  # noqa: E402
 
 TABLE_5_1 = RobotParams()
 

@@ -15,9 +15,9 @@ import sympy
 from ddmr.control.outer import OUTER_THESIS, outer_command, posture_error, thesis_outer_law
 from ddmr.control.outer import thesis_sliding_variables
 from ddmr.control.surfaces import surface_vector
-from ddmr.scenarios.schema import CascadeController, CircleReference, Scenario
+from ddmr.config.schema import CascadeController, CircleReference, Scenario
 from ddmr.sim import simulate
-from ddmr.trajectories import CIRCLE, circle_vector, reference_state
+from ddmr.kernel.references import CIRCLE, circle_vector, reference_state
 
 ROT = (5.0, 1.0, 1.2, 1.4, 1.0, 0.6)  # Table 5.3 (α, β, η₁, η₂, ε, δ)
 TRANS = (10.0, 1.0, 1.2, 1.4, 1.0, 0.6)

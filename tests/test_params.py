@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-import ddmr.model.dynamics as dynamics
-from ddmr.params import PARAM_INDEX, RobotParams
+import ddmr.kernel.model.dynamics as dynamics
+from ddmr.config.params import PARAM_INDEX, RobotParams
 
 DEFAULTS = RobotParams()
 OTHER = RobotParams(m_c=4.0, m_w=0.3, a=-0.07, D=0.2, r=0.08, I_c=1.2, I_m=0.05, I_w=0.004)

@@ -9,9 +9,9 @@ import pytest
 from matplotlib.figure import Figure
 from PIL import Image, ImageChops
 
-from ddmr import plots
-from ddmr.animation import frame_indices, robot_outline, write_gif
-from ddmr.scenarios.schema import (
+from ddmr.analysis import plots
+from ddmr.analysis.animation import frame_indices, robot_outline, write_gif
+from ddmr.config.schema import (
     CascadeController, CircleReference, OpenLoopController, Scenario, SimSettings,
 )
 from ddmr.sim import simulate

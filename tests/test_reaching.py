@@ -17,7 +17,7 @@ import pytest
 
 from ddmr.control import reaching
 from ddmr.control.reaching import reaching_exponents, reaching_term, reaching_vector
-from ddmr.scenarios.schema import GftsmcQrInner
+from ddmr.config.schema import GftsmcQrInner
 
 # Table 5.3
 K1, K2, F0, F1, F2, RHO, LAM, RHO_MAX, SIGMA = 2.0, 3.0, 0.5, 1.3, 0.5, 600, 400.0, 10.0, 0.5

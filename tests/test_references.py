@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from ddmr.scenarios.schema import (CircleReference, FigureEightReference, LineReference,
+from ddmr.config.schema import (CircleReference, FigureEightReference, LineReference,
                                    Scenario, SimSettings, WaypointsReference)
-from ddmr.trajectories import (CIRCLE, FIGURE_EIGHT, LINE, REFERENCE_KINDS, SPLINE,
+from ddmr.kernel.references import (CIRCLE, FIGURE_EIGHT, LINE, REFERENCE_KINDS, SPLINE,
                                check_feasible, evaluate_reference, position_derivatives,
                                spline_vector)
 

@@ -18,11 +18,11 @@ import pytest
 from PIL import Image
 from typer.testing import CliRunner
 
-from ddmr import reproduce as R
+from ddmr.studies import reproduce as R
 from ddmr.cli import app
-from ddmr.params import RobotParams
-from ddmr.report import ERRATA, VERDICTS
-from ddmr.scenarios import load_scenario
+from ddmr.config.params import RobotParams
+from ddmr.analysis.report import ERRATA, VERDICTS
+from ddmr.config import load_scenario
 from ddmr.sim import simulate
 
 EXPECTED_FIGURES = [f"fig5_{n:02d}.png" for n in (2, 3, 4, 5, 6, 7, *range(9, 23))]
@@ -228,9 +228,9 @@ def test_cli_out_that_is_a_file_is_one_line_exit_2(tmp_path):
 def test_superiority_claims_are_recomputed_and_flip_with_the_data(claims):
     """The baseline comparison: a table value equals a direct simulation of that pairing, and the
     same claim function confirms when the baselines are made no better than the thesis."""
-    from ddmr.compare import with_controller
-    from ddmr.control.registry import controller_config
-    from ddmr.metrics import compute_metrics
+    from ddmr.studies.compare import with_controller
+    from ddmr.config.registry import controller_config
+    from ddmr.analysis.metrics import compute_metrics
 
     chat = claims["less-chattering"]
     scenario = with_controller(load_scenario("thesis-circle"),

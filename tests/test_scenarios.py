@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from ddmr.errors import ScenarioError, UserError
-from ddmr.scenarios import (apply_overrides, builtin_description, builtin_names, load_scenario,
+from ddmr.config import (apply_overrides, builtin_description, builtin_names, load_scenario,
                             load_scenario_text, parse_override, scenario_to_toml)
-from ddmr.scenarios.schema import CascadeController, OpenLoopController
+from ddmr.config.schema import CascadeController, OpenLoopController
 
 EXPECTED_BUILTINS = {
     # name: (controller type, (tau_r, tau_l) [N m] or circle omega [rad/s], (x, y, theta))
@@ -221,7 +221,7 @@ def _models(annotation, seen):
 
 
 def test_docs_name_every_scenario_field():
-    from ddmr.scenarios.schema import Scenario
+    from ddmr.config.schema import Scenario
     text = (Path(__file__).parents[1] / "docs" / "scenarios.md").read_text(encoding="utf-8")
     spans = " ".join(re.findall(r"`([^`]*)`", text))
     missing = sorted({f"{model.__name__}.{name}" for model in _models(Scenario, set())

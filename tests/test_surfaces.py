@@ -17,7 +17,7 @@ from ddmr.control.inner import VARIANT_CORRECTED, VARIANT_THESIS_LITERAL, gftsmc
 from ddmr.control.reaching import reaching_vector
 from ddmr.control.surfaces import gft, gft_and_derivative, gft_derivative, logistic, sign
 from ddmr.control.surfaces import surface_vector
-from ddmr.scenarios.schema import GftsmcQrInner, ThesisOuter
+from ddmr.config.schema import GftsmcQrInner, ThesisOuter
 
 # Table 5.3: (α, β, η₁, η₂, ε, δ)
 ROT = (5.0, 1.0, 1.2, 1.4, 1.0, 0.6)

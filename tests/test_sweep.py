@@ -14,11 +14,11 @@ import pyarrow.parquet as pq
 import pytest
 
 from ddmr.errors import UserError
-from ddmr.metrics import METRIC_NAMES, compute_metrics
-from ddmr.scenarios import load_scenario, scenario_to_toml
+from ddmr.analysis.metrics import METRIC_NAMES, compute_metrics
+from ddmr.config import load_scenario, scenario_to_toml
 from ddmr.sim import simulate
-from ddmr.sim.batch import scenario_for
-from ddmr.sweep import SweepPlan, parse_grid, parse_vary, plan_from_options, run_sweep
+from ddmr.config.variations import scenario_for
+from ddmr.studies.sweep import SweepPlan, parse_grid, parse_vary, plan_from_options, run_sweep
 
 SHORT = ["sim.t_final=0.5", "disturbance.external.t_on_right=0.1",
          "disturbance.external.t_on_left=0.2"]

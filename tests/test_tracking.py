@@ -14,8 +14,8 @@ import math
 import numpy as np
 import pytest
 
-from ddmr.scenarios.schema import CascadeController, CircleReference, Disturbance
-from ddmr.scenarios.schema import ExternalTorque, InitialState, MatchedUncertainty, Scenario
+from ddmr.config.schema import CascadeController, CircleReference, Disturbance
+from ddmr.config.schema import ExternalTorque, InitialState, MatchedUncertainty, Scenario
 from ddmr.sim import simulate
 
 STARTS = [(0.0, 0.0, 0.0), (1.0, 1.0, 0.0), (2.0, 1.0, math.pi / 6), (1.0, 0.0, math.pi / 3)]

@@ -52,7 +52,7 @@ def compare_command(
              "min(LOST_TOL, max(its initial error, 0.1 m)).")] = 1.0,
 ) -> None:
     """Compare controllers on identical scenarios and seeds; write tables, figures, verdict."""
-    from ddmr import compare as cmp
+    from ddmr.studies import compare as cmp
 
     start = time.perf_counter()
     if preset is not None and preset not in PRESETS:

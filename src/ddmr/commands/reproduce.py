@@ -33,7 +33,7 @@ def reproduce_cmd(
             raise UserError(f"unknown target {target!r}; known: {', '.join(TARGETS)}")
         out_dir = out if out is not None else DEFAULT_OUT[target]
         _check_out(out_dir)
-        from ddmr.reproduce import reproduce_thesis  # heavy imports only when needed
+        from ddmr.studies.reproduce import reproduce_thesis  # heavy imports only when needed
 
         start = time.perf_counter()
         command = f"ddmr reproduce {target} --out {out_dir}"

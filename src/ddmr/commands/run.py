@@ -14,14 +14,14 @@ results are still written).
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from ddmr.errors import EXIT_DIVERGED, UserError, exit_on_user_error
-from ddmr.scenarios import builtin_description, builtin_names, load_scenario, scenario_to_toml
+from ddmr.paths import safe_name
+from ddmr.config import builtin_description, builtin_names, load_scenario, scenario_to_toml
 
 __all__ = ["register", "run_command", "show_command", "scenarios_command", "output_dir_for",
            "write_run"]
@@ -37,8 +37,7 @@ SetOpt = Annotated[list[str] | None, typer.Option(
 
 def output_dir_for(name: str) -> Path:
     """Default output directory ``runs/<name>``, with the name made safe as a file name."""
-    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "custom"
-    return Path("runs") / safe
+    return Path("runs") / safe_name(name)
 
 
 def _prepare_dir(out: Path) -> Path:
@@ -59,9 +58,9 @@ def write_run(result, out: Path, *, figures: bool = True, animate: bool = False)
     matplotlib.use("Agg")  # files only; never open a window
     import matplotlib.pyplot as plt
 
-    from ddmr import io
-    from ddmr.metrics import compute_metrics
-    from ddmr.plots import run_figures
+    from ddmr.sim import files as io
+    from ddmr.analysis.metrics import compute_metrics
+    from ddmr.analysis.plots import run_figures
 
     prov = io.provenance(result)
     written = [out / "result.h5", out / "summary.json"]
@@ -80,7 +79,7 @@ def write_run(result, out: Path, *, figures: bool = True, animate: bool = False)
             for fig in figs.values():
                 plt.close(fig)
         if animate:
-            from ddmr.animation import write_gif
+            from ddmr.analysis.animation import write_gif
 
             path = out / "robot.gif"
             with io.atomic_path(path) as tmp:

@@ -54,8 +54,8 @@ def sweep_command(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Simulate many variations of SCENARIO; one Parquet row of metrics per run."""
-    from ddmr.scenarios import load_scenario
-    from ddmr.sweep import plan_from_options, run_sweep
+    from ddmr.config import load_scenario
+    from ddmr.studies.sweep import plan_from_options, run_sweep
 
     if out is None:
         raise UserError("give --out DIR (the sweep's directory; the same DIR resumes it)")

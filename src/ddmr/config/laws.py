@@ -22,9 +22,26 @@ __all__ = ["LawConfig", "law_model", "kernel_gains", "gain_values"]
 
 
 class LawConfig(BaseModel):
-    """Base class of every generated law model (and of its nested groups)."""
+    """Base class of every generated law model (and of its nested groups).
+
+    A law's model is made at run time, so it pickles by value: its law's kind and name and its
+    values, validated again by the model of that law in the unpickling process (which must know
+    the law: built-ins and entry-point plug-ins always do)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+    def __reduce__(self):
+        law = getattr(self, "law", None)
+        if law is None:
+            raise TypeError("a law's gain group pickles with its law's table, not alone")
+        return (_rebuild, (self._law_kind, law, self.model_dump(mode="python")))
+
+
+def _rebuild(kind: str, name: str, values: dict) -> LawConfig:
+    from ddmr.config import registry
+
+    law = registry.outer_law(name) if kind == "outer" else registry.inner_law(name)
+    return law_model(law).model_validate(values)
 
 
 def _field(gain: Gain) -> tuple[Any, Any]:
@@ -86,10 +103,12 @@ def _law_model(law: Law) -> type[LawConfig]:
                 raise ValueError(message)
         return self
 
-    return create_model(
+    model = create_model(
         base.__name__, __base__=base, __doc__=f"{law.title} ({law.kind} law {law.name!r}).",
         __validators__={"_law_check": model_validator(mode="after")(check)},
         law=(Literal[law.name], law.name))  # type: ignore[valid-type]
+    model._law_kind = law.kind
+    return model
 
 
 def law_model(law: Law) -> type[LawConfig]:

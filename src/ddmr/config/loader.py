@@ -20,7 +20,7 @@ from ddmr.errors import ScenarioError
 from ddmr.config.schema import Scenario
 
 __all__ = ["builtin_names", "builtin_description", "load_scenario", "load_scenario_text",
-           "parse_override", "apply_overrides", "scenario_to_toml", "scenario_to_dict",
+           "parse_override", "parse_literal", "apply_overrides", "scenario_to_toml", "scenario_to_dict",
            "set_dotted", "deep_copy", "describe_validation_error"]
 
 
@@ -54,12 +54,17 @@ def parse_override(item: str) -> tuple[list[str], Any]:
     parts = key.split(".")
     if not sep or not key or any(not p.strip() for p in parts):
         raise ScenarioError(f"--set {item!r}: expected dotted.key=value, e.g. robot.r=0.06")
+    return [p.strip() for p in parts], parse_literal(raw)
+
+
+def parse_literal(raw: str) -> Any:
+    """A TOML literal (``1e-3``, ``true``, ``"text"``, ``[1, 2]``, ``inf``) as its value, or
+    else the stripped text itself as a bare string."""
     raw = raw.strip()
     try:
-        value = tomllib.loads(f"v = {raw}")["v"]
+        return tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
-        value = raw
-    return [p.strip() for p in parts], value
+        return raw
 
 
 def set_dotted(data: dict[str, Any], path: list[str], value: Any, label: str) -> None:

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ddmr.errors import UserError
-from ddmr.scenarios.schema import Scenario
+from ddmr.config.schema import Scenario
 
 __all__ = ["VarySpec", "GridSpec", "SweepPlan", "SweepOutcome", "parse_vary", "parse_grid",
            "compute_chunk", "run_sweep", "read_runs", "FORMAT_VERSION", "DEFAULT_CHUNK_SIZE"]
@@ -188,7 +188,7 @@ class SweepPlan:
 
     def record(self) -> dict[str, Any]:
         """The parameters ``sweep.json`` keeps; a restart must match them exactly."""
-        from ddmr.scenarios import scenario_to_toml
+        from ddmr.config import scenario_to_toml
 
         return {
             "format": FORMAT_VERSION,
@@ -213,7 +213,7 @@ def _input_columns(plan: SweepPlan) -> list[str]:
 def _schema(plan: SweepPlan):
     import pyarrow as pa
 
-    from ddmr.metrics import METRIC_NAMES
+    from ddmr.analysis.metrics import METRIC_NAMES
 
     fields = [pa.field("run_id", pa.int64()), pa.field("grid_point", pa.int64())]
     for g in plan.grid:
@@ -235,8 +235,8 @@ def compute_chunk(plan: SweepPlan, chunk: int, *, workers: int | None = 1):
     """
     import pyarrow as pa
 
-    from ddmr.metrics import METRIC_NAMES
-    from ddmr.model.dynamics import STATE_NAMES
+    from ddmr.analysis.metrics import METRIC_NAMES
+    from ddmr.kernel.model.dynamics import STATE_NAMES
     from ddmr.sim.batch import simulate_batch
 
     run_ids = list(plan.chunk_runs(chunk))
@@ -294,7 +294,7 @@ def _describe_difference(old: dict[str, Any], new: dict[str, Any]) -> str:
 
 
 def _prepare(out: Path, plan: SweepPlan) -> None:
-    from ddmr.io import atomic_write_text
+    from ddmr.sim.files import atomic_write_text
 
     try:
         (out / "chunks").mkdir(parents=True, exist_ok=True)
@@ -325,7 +325,7 @@ def _prepare(out: Path, plan: SweepPlan) -> None:
 def _write_chunk(out: Path, chunk: int, table) -> None:
     import pyarrow.parquet as pq
 
-    from ddmr.io import atomic_path
+    from ddmr.sim.files import atomic_path
 
     with atomic_path(_chunk_path(out, chunk)) as tmp:
         pq.write_table(table, tmp)
@@ -449,7 +449,7 @@ def run_sweep(plan: SweepPlan, out: str | os.PathLike, *, workers: int | None = 
 def _validate_plan(plan: SweepPlan) -> None:
     """Fail early, with one line, on keys or values the scenario rejects: the first run of every
     grid point and each --vary range's two ends."""
-    from ddmr.sim.batch import scenario_for
+    from ddmr.config.variations import scenario_for
 
     base = plan.scenario.model_dump(mode="python")
     checks: list[dict[str, Any]] = []
@@ -471,7 +471,7 @@ def _merge(out: Path, plan: SweepPlan):
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from ddmr.io import atomic_path
+    from ddmr.sim.files import atomic_path
 
     schema = _schema(plan)
     tables = []
@@ -519,7 +519,7 @@ def write_summary(out: Path, plan: SweepPlan, table, *, figures: bool = True,
                   worst: int = 10) -> list[Path]:
     """Write ``summary.md`` (statistics, worst runs with their inputs) and the figures
     ``final_errors.png``, ``convergence_time.png``; returns the paths written."""
-    from ddmr.io import atomic_write_text
+    from ddmr.sim.files import atomic_write_text
 
     df = table.to_pandas()
     written: list[Path] = []
@@ -571,7 +571,7 @@ def _figures(out: Path, df, lines: list[str]) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ddmr.io import atomic_path
+    from ddmr.sim.files import atomic_path
 
     written: list[Path] = []
     lines += ["", "## Figures", ""]

@@ -33,12 +33,12 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 import ddmr  # noqa: E402
-from ddmr import plots  # noqa: E402
-from ddmr.io import atomic_path, git_commit, jsonable  # noqa: E402
-from ddmr.metrics import compute_metrics, finite_time_bound, tracking_errors  # noqa: E402
-from ddmr.report import (Claim, FigureEntry, Provenance, claims_to_json,  # noqa: E402
+from ddmr.analysis import plots  # noqa: E402
+from ddmr.sim.files import atomic_path, git_commit, jsonable  # noqa: E402
+from ddmr.analysis.metrics import compute_metrics, finite_time_bound, tracking_errors  # noqa: E402
+from ddmr.analysis.report import (Claim, FigureEntry, Provenance, claims_to_json,  # noqa: E402
                          render_report)
-from ddmr.scenarios import load_scenario  # noqa: E402
+from ddmr.config import load_scenario  # noqa: E402
 from ddmr.sim import SimResult, simulate  # noqa: E402
 
 __all__ = ["RUNS", "FIGURES", "COMPARISONS", "CLAIMS", "NOTES", "Runs", "Reproduction",
@@ -164,8 +164,8 @@ def baseline_key(scenario_key: str, inner: str) -> str:
 
 def run_baselines(runs: Runs) -> None:
     """Add the ``BASELINE_INNER`` laws on the ``BASELINE_SCENARIOS`` runs' scenarios to ``runs``."""
-    from ddmr.compare import with_controller
-    from ddmr.control.registry import controller_config
+    from ddmr.studies.compare import with_controller
+    from ddmr.config.registry import controller_config
 
     for key in BASELINE_SCENARIOS:
         base = runs[key].scenario

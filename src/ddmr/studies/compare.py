@@ -44,8 +44,8 @@ import tomli_w
 
 import ddmr
 from ddmr.errors import UserError
-from ddmr.scenarios import builtin_names, load_scenario, scenario_to_dict, scenario_to_toml
-from ddmr.scenarios.schema import (CircleReference, FigureEightReference, LineReference,
+from ddmr.config import builtin_names, load_scenario, scenario_to_dict, scenario_to_toml
+from ddmr.config.schema import (CircleReference, FigureEightReference, LineReference,
                                    Scenario)
 from ddmr.sim.results import Divergence
 
@@ -204,7 +204,7 @@ class Comparison:
 def resolve_controllers(names: Sequence[str]) -> dict[str, Any]:
     """Name -> validated ``CascadeController`` for each name (``ddmr.control.registry``);
     ``UserError`` naming the unknown one."""
-    from ddmr.control.registry import controller_config
+    from ddmr.config.registry import controller_config
 
     out: dict[str, Any] = {}
     for name in names:
@@ -225,7 +225,7 @@ def resolve_controllers(names: Sequence[str]) -> dict[str, Any]:
 def thesis_controllers() -> list[str]:
     """Every distinct available controller: the aliases first, then each ``OUTER+INNER``
     pairing whose configuration no earlier name already gives."""
-    from ddmr.control.registry import available_controllers, controller_config
+    from ddmr.config.registry import available_controllers, controller_config
 
     names: list[str] = []
     seen: list[dict] = []
@@ -336,7 +336,7 @@ def lost_threshold(initial_error: float, lost_tol: float = DEFAULT_LOST_TOL) -> 
 
 
 def _record(scenario: str, controller: str, result: Any, lost_tol: float) -> RunRecord:
-    from ddmr.metrics import compute_metrics, tracking_errors
+    from ddmr.analysis.metrics import compute_metrics, tracking_errors
 
     metrics = compute_metrics(result)
     values = {c.key: c.value(metrics) for c in COLUMNS}
@@ -375,8 +375,8 @@ def _featured(records: list[RunRecord], featured: Sequence[str]) -> list[str]:
 
 def _figures(results: dict[str, Any], records: list[RunRecord], names: list[str],
              directory: Path) -> dict[str, str]:
-    from ddmr.io import atomic_path
-    from ddmr.plots import plot_errors_overlay, plot_paths_overlay, plot_torques_overlay
+    from ddmr.sim.files import atomic_path
+    from ddmr.analysis.plots import plot_errors_overlay, plot_paths_overlay, plot_torques_overlay
 
     directory.mkdir(parents=True, exist_ok=True)
     runs = [results[n] for n in names]
@@ -490,7 +490,7 @@ def run_comparison(controllers: Sequence[str] | Mapping[str, Any],
 
 def _warm_up(scenario: Scenario, config: Any) -> None:
     """Load the compiled kernels once in the parent so that forked workers inherit them."""
-    from ddmr.metrics import compute_metrics
+    from ddmr.analysis.metrics import compute_metrics
     from ddmr.sim import simulate
 
     short = scenario.model_copy(update={"sim": scenario.sim.model_copy(
@@ -733,7 +733,7 @@ def comparison_markdown(comp: Comparison, *, command: str | None = None,
 
 
 def comparison_json(comp: Comparison, *, command: str | None = None) -> dict[str, Any]:
-    from ddmr.io import git_commit, jsonable
+    from ddmr.sim.files import git_commit, jsonable
 
     return jsonable({
         "ddmr_version": ddmr.__version__,
@@ -772,7 +772,7 @@ def comparison_json(comp: Comparison, *, command: str | None = None) -> dict[str
 def write_comparison(comp: Comparison, out: str | os.PathLike, *,
                      command: str | None = None) -> list[Path]:
     """Write comparison.csv, comparison.md and comparison.json into ``out``; return them."""
-    from ddmr.io import atomic_write_text
+    from ddmr.sim.files import atomic_write_text
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -21,7 +21,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ddmr.metrics import tracking_errors
+from ddmr.analysis.metrics import tracking_errors
 from ddmr.sim.results import SimResult
 
 __all__ = [

@@ -24,8 +24,8 @@ import numpy as np
 
 import ddmr
 from ddmr.errors import UserError
-from ddmr.model.dynamics import STATE_NAMES
-from ddmr.scenarios.loader import load_scenario_text, scenario_to_toml
+from ddmr.kernel.model.dynamics import STATE_NAMES
+from ddmr.config.loader import load_scenario_text, scenario_to_toml
 from ddmr.sim.results import Divergence, SimResult
 
 __all__ = ["atomic_path", "atomic_write_text", "git_commit", "provenance", "write_result_h5",
