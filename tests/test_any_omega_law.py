@@ -9,14 +9,15 @@ import math
 import numpy as np
 import pytest
 
-from ddmr.control.outer import OUTER_LAWS, outer_command, posture_error
-from ddmr.config.registry import controller_config
-from ddmr.control.surfaces import gft, surface_vector
+from ddmr.config.registry import controller_config, outer_law
 from ddmr.config.schema import (CircleReference, FigureEightReference, InitialState,
-                                   LineReference, Scenario, SimSettings)
-from ddmr.sim.setup import build_inputs
-from ddmr.sim.simulate import simulate
+                                LineReference, Scenario, SimSettings)
+from ddmr.kernel import mvec
+from ddmr.kernel.model.kinematics import posture_error
 from ddmr.kernel.references import REFERENCE_KINDS, reference_state
+from ddmr.kernel.surfaces import gft_libm as gft
+from ddmr.sim.inputs import build_inputs
+from ddmr.sim.simulate import simulate
 
 CASES = {
     "cw-circle": (CircleReference(omega=-1.0), [(0, 0, 0), (1, 1, 0), (2, 1, math.pi / 6)]),
@@ -85,19 +86,23 @@ def test_kinematic_closed_loop_obeys_the_design(ref):
     V̇ = −x_e G_trans(x_e) + v_d y_e sin θ_e (the ω terms cancel), the heading surface
     σ_θ = θ_e + arctan(k₀ y_e) reaches ~0 and stays, and then V decays to ~0."""
     inputs = build_inputs(Scenario(controller=controller_config("gftsm-any"), reference=ref))
-    op, kind, rp = inputs.op, REFERENCE_KINDS[ref.type], inputs.refp
-    law = OUTER_LAWS["gftsm-any"]
+    op, kind, rp = tuple(inputs.outer_gains), REFERENCE_KINDS[ref.type], inputs.refp
+    law = outer_law("gftsm-any")
     k0 = op[12]
-    work = np.empty(8)
+
+    def outer_command(x_e, y_e, th_e, v_d, w_d):
+        x = (x_e, y_e, th_e, math.cos(th_e), math.sin(th_e), v_d, w_d, 0.0, 0.0)
+        v_c, w_c, (s_x, s_th), _ = law.step(mvec.PACKED, op, (), x, (), (0.0, 1e-3))
+        return v_c, w_c, s_x, s_th
 
     def errors(t, q):
-        x_d, y_d, th_d, v_d, w_d, _, _ = reference_state(kind, rp, t, work)
-        return posture_error(q[0], q[1], q[2], x_d, y_d, th_d), v_d, w_d
+        x_d, y_d, th_d, v_d, w_d, *_ = reference_state(kind, rp, t)
+        return posture_error(q[0], q[1], q[2], math.cos(q[2]), math.sin(q[2]), x_d, y_d, th_d,
+                             math.cos(th_d), math.sin(th_d))[:3], v_d, w_d
 
     def rate(t, q):
         (x_e, y_e, th_e), v_d, w_d = errors(t, q)
-        v_c, w_c, _, _ = outer_command(law, op, x_e, y_e, th_e, math.cos(th_e), math.sin(th_e),
-                                       v_d, w_d, 0.0, 0.0)
+        v_c, w_c, _, _ = outer_command(x_e, y_e, th_e, v_d, w_d)
         return np.array([v_c * math.cos(q[2]), v_c * math.sin(q[2]), w_c])
 
     q = np.array([-0.4, 0.6, 0.8])
@@ -106,8 +111,7 @@ def test_kinematic_closed_loop_obeys_the_design(ref):
     rows = []
     for _ in range(15000):
         (x_e, y_e, th_e), v_d, w_d = errors(t, q)
-        s_x, s_th = outer_command(law, op, x_e, y_e, th_e, math.cos(th_e), math.sin(th_e),
-                                  v_d, w_d, 0.0, 0.0)[2:]
+        s_x, s_th = outer_command(x_e, y_e, th_e, v_d, w_d)[2:]
         assert s_x == x_e and s_th == pytest.approx(th_e + math.atan(k0 * y_e), abs=1e-15)
         rows.append((x_e, y_e, th_e, v_d, s_th))
         k1 = rate(t, q)
@@ -129,7 +133,7 @@ def test_kinematic_closed_loop_obeys_the_design(ref):
 
 def test_finite_time_flavour_of_the_surfaces():
     """G_trans has the thesis's GFT shape: odd, x G(x) > 0, slope ≥ 2α σ(−η₁ ε) near zero."""
-    sp = surface_vector(10.0, 1.0, 1.2, 1.4, 1.0, 0.6)
+    sp = (10.0, 1.0, 1.2, 1.4, 1.0, 0.6)
     for x in (1e-8, 1e-3, 0.3, 2.0):
         assert gft(x, sp) > 0 and gft(-x, sp) == -gft(x, sp)
         assert gft(x, sp) / x >= 2 * 10.0 / (1 + math.exp(1.2))

@@ -12,7 +12,8 @@ from ddmr.errors import ScenarioError
 from ddmr.analysis.metrics import METRIC_NAMES, compute_metrics
 from ddmr.config import load_scenario
 from ddmr.sim import simulate
-from ddmr.sim.batch import FAST_ATOL, FAST_RTOL, scenario_for, simulate_batch
+from ddmr.config.variations import scenario_for
+from ddmr.sim.batch import simulate_batch
 
 # short runs with both disturbances switched on early, so every term acts within 1.5 s
 DISTURBED = ["sim.t_final=1.5", "disturbance.external.t_on_right=0.4",
@@ -122,19 +123,19 @@ def test_diverged_run_is_flagged_like_simulate():
     assert np.all(np.isnan(batch.metrics[0]))
 
 
-def test_fast_mode_within_stated_tolerance(nominal_fixed, variations):
-    """The disturbed thesis runs take the lanes in fast mode; the stated tolerance is zero
-    (tests/test_lanes.py covers more cases)."""
+def test_fast_mode_equals_exact_mode(nominal_fixed, variations):
+    """The disturbed thesis runs take the lanes in fast mode, with the same numbers
+    (tests/test_fast_mode.py covers more cases); with traces too."""
     many = variations * 2  # 12 runs: enough to fill a lane group (fewer take the per-run loop)
     exact = simulate_batch(nominal_fixed, many, workers=2)
     fast = simulate_batch(nominal_fixed, many, mode="fast", workers=2)
-    assert fast.mode == "fast"
-    assert FAST_RTOL == 0.0 and FAST_ATOL == 0.0
+    assert fast.mode == "fast" and fast.lane_runs == 12 and exact.lane_runs == 0
     np.testing.assert_array_equal(fast.metrics, exact.metrics)
-    # with traces, fast mode takes the exact loop
-    fast_traced = simulate_batch(nominal_fixed, variations[:2], mode="fast", traces=1, workers=1)
-    exact_traced = simulate_batch(nominal_fixed, variations[:2], traces=1, workers=1)
-    np.testing.assert_array_equal(fast_traced.traces["states"], exact_traced.traces["states"])
+    fast_traced = simulate_batch(nominal_fixed, many, mode="fast", traces=7, workers=1)
+    exact_traced = simulate_batch(nominal_fixed, many, traces=7, workers=1)
+    assert fast_traced.lane_runs == 12
+    for name in ("states", "tau", "tau_ext", "reports"):
+        np.testing.assert_array_equal(fast_traced.traces[name], exact_traced.traces[name])
     np.testing.assert_array_equal(fast_traced.metrics, exact_traced.metrics)
 
 

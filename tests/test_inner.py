@@ -12,79 +12,75 @@ import numpy as np
 import pytest
 import sympy
 
-from ddmr.control.inner import VARIANT_CORRECTED, VARIANT_THESIS_LITERAL, gftsmc_qr_acceleration
-from ddmr.control.reaching import reaching_vector
-from ddmr.control.surfaces import surface_vector
-from ddmr.kernel.model.dynamics import coriolis_torque, mass_times, wheel_acceleration
 from ddmr.config.params import RobotParams
-from ddmr.config.schema import CascadeController, CircleReference, GftsmcQrInner
-from ddmr.config.schema import InitialState, Scenario, SimSettings
+from ddmr.config.registry import controller_config
+from ddmr.config.schema import CascadeController, CircleReference, InitialState, Scenario
+from ddmr.config.schema import SimSettings
+from ddmr.kernel import mvec
+from ddmr.kernel.laws.inner.gftsmc_qr import LAW as GFTSMC_QR
+from ddmr.kernel.loop import computed_torque
+from ddmr.kernel.model.dynamics import coriolis_torque, mass_times, wheel_acceleration
 from ddmr.sim import simulate
+from oracles import FLOOR, INNER, REACHING, ROT, TRANS, coriolis_matrix
+from oracles import eq_2_34 as _eq_2_34
+from oracles import guarded_derivative, mass_matrix, yaw_rate
 
-INNER = (5.0, 1.0, 1.2, 1.4, 1.0, 0.6)  # Table 5.3 (α, β, η₁, η₂, ε, δ)
-ROT = (5.0, 1.0, 1.2, 1.4, 1.0, 0.6)
-TRANS = (10.0, 1.0, 1.2, 1.4, 1.0, 0.6)
-K1, K2, F0, F1, F2, RHO, LAM, RHO_MAX, SIGMA = 2.0, 3.0, 0.5, 1.3, 0.5, 600, 400.0, 10.0, 0.5
-SP = surface_vector(*INNER)
-RP = reaching_vector(K1, K2, F0, F1, F2, float(RHO), LAM, RHO_MAX, SIGMA)
+VARIANT_CORRECTED, VARIANT_THESIS_LITERAL = 0.0, 1.0
 ROBOT = RobotParams()
-FLOOR = 1e-4  # [rad] schema default
+_G_PRIME = {}
 
 
-# ---- independent transcriptions -------------------------------------------------------------
-
-def eq_2_34(x, alpha=INNER[0], beta=INNER[1], eta1=INNER[2], eta2=INNER[3], eps=INNER[4],
-            delta=INNER[5]):
-    x = np.asarray(x, dtype=np.float64)
-    ax = np.abs(x)
-    return (2 * alpha / (1 + np.exp(-eta1 * (ax - eps))) * x
-            + 2 * beta / (1 + np.exp(eta2 * (ax - eps))) * ax**delta * np.sign(x))
-
-
-def _gprime_pieces():
-    """For u = |e| > 0: G′ = rest(u) + B(u) δ u^{δ−1}, split so that the guard (u := floor in
-    the last factor only) can be applied; sympy differentiates."""
-    alpha, beta, eta1, eta2, eps, delta = (sympy.nsimplify(g) for g in INNER)
-    u = sympy.symbols("u", positive=True)
-    a_w = 2 * alpha / (1 + sympy.exp(-eta1 * (u - eps)))
-    b_w = 2 * beta / (1 + sympy.exp(eta2 * (u - eps)))
-    rest = sympy.diff(a_w * u, u) + sympy.diff(b_w, u) * u**delta
-    return sympy.lambdify(u, rest, "numpy"), sympy.lambdify(u, b_w, "numpy"), float(delta)
-
-
-_REST, _BW, _DELTA = _gprime_pieces()
+def eq_2_34(x, *gains):
+    return _eq_2_34(x, *(gains or INNER))
 
 
 def g_prime(e, floor):
-    u = np.abs(np.asarray(e, dtype=np.float64))
-    return _REST(u) + _BW(u) * _DELTA * np.maximum(u, floor) ** (_DELTA - 1)
+    if floor not in _G_PRIME:
+        _G_PRIME[floor] = guarded_derivative(INNER, floor)
+    return _G_PRIME[floor](e)
 
 
 def reaching(s):
-    s = np.asarray(s, dtype=np.float64)
-    a = np.abs(s)
-    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        t1 = np.where(a > 0, np.tanh(np.exp(RHO * np.log(np.where(a > 0, a, 1.0)))), 0.0)
-    g1 = F0 + F1 * t1 - F2 * np.tanh(LAM * s**2)
-    g2 = np.where(a >= 1, F0 + F1 - F2, 1.0)
-    return (K1 * a**g1 + K2 * a**g2 + RHO_MAX + SIGMA) * np.sign(s)
+    from oracles import reaching as r
+    return r(s)
 
 
 def v_bar(theta_dot):
-    c = ROBOT.coriolis_coefficient
-    return np.array([[0.0, c * theta_dot], [-c * theta_dot, 0.0]])
+    return coriolis_matrix(theta_dot)
 
 
 def theta_dot_of(eta):
-    return ROBOT.r * (eta[0] - eta[1]) / (2 * ROBOT.D)
+    return yaw_rate(eta)
+
+
+def gains(variant=VARIANT_CORRECTED):
+    return INNER + REACHING[:7] + (REACHING[8], REACHING[7], variant)  # declaration order
+
+
+def gftsmc_qr_pair(e, e_dot, acc, variant=VARIANT_CORRECTED, floor=FLOOR):
+    """The law's step on both wheels: (u_r, u_l), (s_r, s_l), guard acts."""
+    g = gains(variant)
+    k = GFTSMC_QR.prepare(g, (0.0, 1e-3, floor, math.inf))
+    x = (e[0], e[1], e_dot[0], e_dot[1], acc[0], acc[1], 0.0, 0.0, 0.0, 0.0)
+    u_r, u_l, (s_r, s_l), _, acts = GFTSMC_QR.step(mvec.PACKED, g, k, x, (),
+                                                    (0.0, 1e-3, floor, math.inf),
+                                                    tuple(ROBOT.as_array()))
+    return np.array([u_r, u_l]), np.array([s_r, s_l]), acts
 
 
 def run(t_final=10.0, T=1e-3, variant="corrected", pose=(0.0, 0.0, 0.0), omega=1.0, **ctrl):
+    name = "thesis-literal" if variant == "thesis-literal" else "thesis"
     sc = Scenario(initial=InitialState(x=pose[0], y=pose[1], theta=pose[2]),
                   sim=SimSettings(t_final=t_final, control_period=T),
-                  controller=CascadeController(inner=GftsmcQrInner(variant=variant), **ctrl),
+                  controller=controller_config(name, **ctrl),
                   reference=CircleReference(omega=omega))
     return simulate(sc)
+
+
+def test_declared_gains_are_table_53():
+    assert gains() == tuple(GFTSMC_QR.gain(g.name).kernel_value(g.default)
+                            for g in GFTSMC_QR.gains)
+    assert isinstance(controller_config("thesis"), CascadeController)
 
 
 # ---- the law in isolation ---------------------------------------------------------------------
@@ -95,21 +91,21 @@ def test_computed_torque_matches_numpy_matrix_products():
     on every sample of a run in ``test_kernel_torque_is_the_law_of_its_own_traces``)."""
     rng = np.random.default_rng(5)
     Pn = ROBOT.as_array()
-    M = ROBOT.mass_matrix
+    M = mass_matrix()
+    np.testing.assert_allclose(M, ROBOT.mass_matrix, rtol=1e-15)
     for _ in range(300):
         e = rng.uniform(-3, 3, 2) * 10.0 ** rng.integers(-6, 1, 2)
         e_dot = rng.uniform(-50, 50, 2)
         acc = rng.uniform(-100, 100, 2)
         eta = rng.uniform(-200, 200, 2)
-        laws = [gftsmc_qr_acceleration(e[i], e_dot[i], acc[i], SP, RP, FLOOR,
-                                       VARIANT_CORRECTED) for i in range(2)]
-        u_law = np.array([law[0] for law in laws])
+        u_law, s_law, acts = gftsmc_qr_pair(e, e_dot, acc)
         s = e_dot + eq_2_34(e)
         u = acc + g_prime(e, FLOOR) * e_dot + reaching(s)
-        np.testing.assert_allclose([law[1] for law in laws], s, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(s_law, s, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(u_law, u, rtol=1e-12, atol=1e-10)
-        assert [law[2] for law in laws] == list(np.abs(e) < FLOOR)
+        assert acts == int(np.sum(np.abs(e) < FLOOR))
         tau = np.add(mass_times(Pn, *u_law), coriolis_torque(Pn, *eta))
+        assert tuple(tau) == computed_torque(Pn, u_law[0], u_law[1], eta[0], eta[1])
         np.testing.assert_allclose(tau, M @ u + v_bar(theta_dot_of(eta)) @ eta,
                                    rtol=1e-10, atol=1e-9)
         # the exact plant answers this torque with exactly the commanded acceleration
@@ -122,10 +118,11 @@ def test_thesis_literal_variant_uses_g_instead_of_g_prime_e_dot():
     for _ in range(200):
         e, e_dot, acc = rng.uniform(-2, 2), rng.uniform(-20, 20), rng.uniform(-5, 5)
         s = e_dot + float(eq_2_34(e))
-        u_lit, s_lit, g_lit = gftsmc_qr_acceleration(e, e_dot, acc, SP, RP, FLOOR,
-                                                     VARIANT_THESIS_LITERAL)
-        u_cor, s_cor, _ = gftsmc_qr_acceleration(e, e_dot, acc, SP, RP, FLOOR,
-                                                 VARIANT_CORRECTED)
+        u_lits, s_lits, g_lit = gftsmc_qr_pair((e, -e), (e_dot, -e_dot), (acc, -acc),
+                                               VARIANT_THESIS_LITERAL)
+        u_cors, s_cors, _ = gftsmc_qr_pair((e, -e), (e_dot, -e_dot), (acc, -acc))
+        u_lit, s_lit, u_cor, s_cor = u_lits[0], s_lits[0], u_cors[0], s_cors[0]
+        assert u_lits[1] == -u_lit and u_cors[1] == -u_cor  # odd in (e, ė, φ̈_d)
         assert s_lit == s_cor == pytest.approx(s, rel=1e-12, abs=1e-12)
         assert u_lit == pytest.approx(acc + float(eq_2_34(e)) + float(reaching(s)),
                                       rel=1e-12, abs=1e-10)

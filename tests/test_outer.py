@@ -12,36 +12,37 @@ import numpy as np
 import pytest
 import sympy
 
-from ddmr.control.outer import OUTER_THESIS, outer_command, posture_error, thesis_outer_law
-from ddmr.control.outer import thesis_sliding_variables
-from ddmr.control.surfaces import surface_vector
-from ddmr.config.schema import CascadeController, CircleReference, Scenario
-from ddmr.sim import simulate
+from ddmr.config.registry import controller_config
+from ddmr.config.schema import CircleReference, Scenario
+from ddmr.kernel import mvec
+from ddmr.kernel.laws.outer import thesis_gftsm
+from ddmr.kernel.laws.outer.thesis_gftsm import LAW as THESIS_OUTER
+from ddmr.kernel.model.kinematics import posture_error as posture_error_trig
 from ddmr.kernel.references import CIRCLE, circle_vector, reference_state
-
-ROT = (5.0, 1.0, 1.2, 1.4, 1.0, 0.6)  # Table 5.3 (α, β, η₁, η₂, ε, δ)
-TRANS = (10.0, 1.0, 1.2, 1.4, 1.0, 0.6)
-SP_ROT, SP_TRANS = surface_vector(*ROT), surface_vector(*TRANS)
+from ddmr.sim import simulate
+from oracles import ROT, TRANS, eq_2_34, eq_4_18, rotation_error
 
 
-def eq_2_34(x, alpha, beta, eta1, eta2, eps, delta):
-    ax = abs(x)
-    return (2 * alpha / (1 + np.exp(-eta1 * (ax - eps))) * x
-            + 2 * beta / (1 + np.exp(eta2 * (ax - eps))) * ax**delta * np.sign(x))
+def posture_error(x, y, theta, x_d, y_d, theta_d):
+    """The kernel's posture error with the library's trigonometry of both headings."""
+    return posture_error_trig(x, y, theta, math.cos(theta), math.sin(theta), x_d, y_d, theta_d,
+                              math.cos(theta_d), math.sin(theta_d))[:3]
 
 
-def eq_4_18(x_e, y_e, theta_e, v_d, omega_d):
-    """Direct transcription of eq 4.18 with z = x_e − y_e (eq 4.11)."""
-    z = x_e - y_e
-    v = y_e * omega_d + v_d + x_e * omega_d + eq_2_34(z, *TRANS)
-    w = omega_d + eq_2_34(theta_e, *ROT)
-    return v, w
+def thesis_outer_law(x_e, y_e, theta_e, v_d, omega_d, v=0.0, omega=0.0):
+    """(v_c, ω_c, s_trans, s_rot) of the thesis outer law's step."""
+    x = (x_e, y_e, theta_e, math.cos(theta_e), math.sin(theta_e), v_d, omega_d, v, omega)
+    v_c, w_c, (s_t, s_r), _ = THESIS_OUTER.step(mvec.PACKED, ROT + TRANS, (), x, (),
+                                                (0.0, 1e-3))
+    return v_c, w_c, s_t, s_r
 
 
-def rotation_error(x, y, theta, x_d, y_d, theta_d):
-    rot = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
-    xe, ye = rot.T @ np.array([x_d - x, y_d - y])
-    return xe, ye, float(np.angle(np.exp(1j * (theta_d - theta))))
+def test_declared_gains_are_table_53():
+    outer = controller_config("thesis").outer
+    assert tuple(getattr(outer.rotational, n) for n in
+                 ("alpha", "beta", "eta1", "eta2", "epsilon", "delta")) == ROT
+    assert tuple(getattr(outer.translational, n) for n in
+                 ("alpha", "beta", "eta1", "eta2", "epsilon", "delta")) == TRANS
 
 
 def test_posture_error_matches_rotation_matrix():
@@ -76,10 +77,9 @@ def test_error_dynamics_eq_4_4_along_synthetic_motion():
     """d/dt of the posture error by central differences equals eq 4.4."""
     fx, fy, fth, fv, fw = _synthetic_motion()
     refp = circle_vector(1.0, 1.0, 1.0, 1.0, 0.0)
-    work = np.zeros(8)
 
     def error(t):
-        x_d, y_d, th_d, *_ = reference_state(CIRCLE, refp, t, work)
+        x_d, y_d, th_d, *_ = reference_state(CIRCLE, refp, t)
         return np.array(posture_error(fx(t), fy(t), fth(t), x_d, y_d, th_d))
 
     h = 1e-5
@@ -89,7 +89,7 @@ def test_error_dynamics_eq_4_4_along_synthetic_motion():
         if abs(e[2]) > 3.0:  # keep away from the ±π wrap
             continue
         fd = (error(t + h) - error(t - h)) / (2 * h)
-        _, _, _, v_d, omega_d, _, _ = reference_state(CIRCLE, refp, t, work)
+        _, _, _, v_d, omega_d, *_ = reference_state(CIRCLE, refp, t)
         v, w = fv(t), fw(t)
         x_e, y_e, th_e = e
         pred = np.array([y_e * w - v + v_d * math.cos(th_e), -x_e * w + v_d * math.sin(th_e),
@@ -101,7 +101,7 @@ def test_error_dynamics_eq_4_4_along_synthetic_motion():
 
 @pytest.fixture(scope="module")
 def thesis_run():
-    sc = Scenario(controller=CascadeController(), reference=CircleReference(omega=1.0))
+    sc = Scenario(controller=controller_config("thesis"), reference=CircleReference(omega=1.0))
     return simulate(sc)
 
 
@@ -135,36 +135,30 @@ def test_thesis_law_matches_eq_4_18():
         x_e, y_e = rng.uniform(-4, 4, 2)
         th_e = rng.uniform(-math.pi, math.pi)
         v_d, omega_d = rng.uniform(-3, 3, 2)
-        v_c, w_c, g_trans, g_rot = thesis_outer_law(x_e, y_e, th_e, v_d, omega_d, SP_ROT,
-                                                    SP_TRANS)
+        v_c, w_c, _, _ = thesis_outer_law(x_e, y_e, th_e, v_d, omega_d)
         v_ref, w_ref = eq_4_18(x_e, y_e, th_e, v_d, omega_d)
         assert v_c == pytest.approx(v_ref, rel=1e-12, abs=1e-12)
         assert w_c == pytest.approx(w_ref, rel=1e-12, abs=1e-12)
-        assert g_trans == pytest.approx(eq_2_34(x_e - y_e, *TRANS), rel=1e-12, abs=1e-14)
-        assert g_rot == pytest.approx(eq_2_34(th_e, *ROT), rel=1e-12, abs=1e-14)
     # on the reference (zero error) the law feeds the reference speeds forward exactly
-    assert thesis_outer_law(0.0, 0.0, 0.0, 1.3, -0.4, SP_ROT, SP_TRANS)[:2] == (1.3, -0.4)
+    assert thesis_outer_law(0.0, 0.0, 0.0, 1.3, -0.4)[:2] == (1.3, -0.4)
 
 
 def test_sliding_variables_eq_4_17():
     """s_trans = ż + G_trans(z), s_rot = θ̇_e + G_rot(θ_e) with ż, θ̇_e from eq 4.4; the
     dispatcher returns the same as the law and the sliding variables."""
     rng = np.random.default_rng(3)
-    op = np.concatenate([SP_ROT, SP_TRANS])
     for _ in range(200):
         x_e, y_e, v_d, omega_d, v, w = rng.uniform(-3, 3, 6)
         th_e = rng.uniform(-3, 3)
-        v_c, w_c, g_trans, g_rot = thesis_outer_law(x_e, y_e, th_e, v_d, omega_d, SP_ROT,
-                                                    SP_TRANS)
-        s_t, s_r = thesis_sliding_variables(x_e, y_e, math.cos(th_e), math.sin(th_e), v_d, omega_d,
-                                            v, w, g_trans, g_rot)
+        _, _, s_t, s_r = thesis_outer_law(x_e, y_e, th_e, v_d, omega_d, v, w)
         x_dot = y_e * w - v + v_d * math.cos(th_e)
         y_dot = -x_e * w + v_d * math.sin(th_e)
         assert s_t == pytest.approx(x_dot - y_dot + eq_2_34(x_e - y_e, *TRANS), abs=1e-12)
         assert s_r == pytest.approx(omega_d - w + eq_2_34(th_e, *ROT), abs=1e-12)
-        assert outer_command(OUTER_THESIS, op, x_e, y_e, th_e, math.cos(th_e), math.sin(th_e),
-                             v_d, omega_d, v, w) == \
-            (v_c, w_c, s_t, s_r)
+        g_t, g_r = eq_2_34(x_e - y_e, *TRANS), eq_2_34(th_e, *ROT)
+        assert thesis_gftsm.sliding_variables(x_e, y_e, math.cos(th_e), math.sin(th_e), v_d,
+                                              omega_d, v, w, g_t, g_r) == pytest.approx(
+            (s_t, s_r), abs=1e-12)
 
 
 def test_kernel_reports_the_outer_law(thesis_run):
@@ -192,15 +186,13 @@ def test_kernel_reports_the_outer_law(thesis_run):
 def test_posture_error_trig_gives_the_trigonometry_of_the_heading_error():
     """cos θ_e, sin θ_e by angle subtraction from the reference's direction equal the library
     functions of the wrapped θ_e, and the error itself equals ``posture_error``."""
-    from ddmr.control.outer import posture_error_trig
-
     rng = np.random.default_rng(11)
     for _ in range(500):
         x, y, theta, x_d, y_d = rng.uniform(-5, 5, 5)
         theta = rng.uniform(-20, 20)
         theta_d = rng.uniform(-math.pi, math.pi)
-        got = posture_error_trig(x, y, theta, x_d, y_d, theta_d, math.cos(theta_d),
-                                 math.sin(theta_d))
+        got = posture_error_trig(x, y, theta, math.cos(theta), math.sin(theta), x_d, y_d,
+                                 theta_d, math.cos(theta_d), math.sin(theta_d))
         assert got[:3] == pytest.approx(posture_error(x, y, theta, x_d, y_d, theta_d), abs=1e-12)
         # θ_e = wrap(θ_d − θ) itself carries the rounding of θ_d − θ, up to ulp(20) ≈ 3.6e-15
         assert got[3] == pytest.approx(math.cos(got[2]), abs=1e-14)

@@ -15,46 +15,45 @@ import mpmath
 import numpy as np
 import pytest
 
-from ddmr.control import reaching
-from ddmr.control.reaching import reaching_exponents, reaching_term, reaching_vector
-from ddmr.config.schema import GftsmcQrInner
+from ddmr.config.registry import controller_config
+from ddmr.kernel import mvec, reaching
+from oracles import (F0, F1, F2, K1, K2, LAM, REACHING, RHO, RHO_MAX, SIGMA, mp_exponents,
+                     mp_reaching)
 
-# Table 5.3
-K1, K2, F0, F1, F2, RHO, LAM, RHO_MAX, SIGMA = 2.0, 3.0, 0.5, 1.3, 0.5, 600, 400.0, 10.0, 0.5
 G = F0 + F1 - F2  # = 1.3
-RP = reaching_vector(K1, K2, F0, F1, F2, float(RHO), LAM, RHO_MAX, SIGMA)
-
-mpmath.mp.dps = 50
-
-
-def mp_exponents(s):
-    s = mpmath.mpf(s)
-    g1 = F0 + F1 * mpmath.tanh(s**RHO) - F2 * mpmath.tanh(LAM * s**2)
-    g2 = G if abs(s) >= 1 else 1
-    return g1, g2
+RP = REACHING
+VM = mvec.PACKED
 
 
-def mp_reaching(s):
-    s = mpmath.mpf(s)
-    if s == 0:
-        return mpmath.mpf(0)
-    g1, g2 = mp_exponents(s)
-    return (K1 * abs(s)**g1 + K2 * abs(s)**g2 + RHO_MAX + SIGMA) * mpmath.sign(s)
+def reaching_exponents(s, rp):
+    return reaching.reaching_exponents(VM, s, rp)
+
+
+def reaching_term(s, rp):
+    return reaching.reaching_term(VM, s, rp)
 
 
 @pytest.fixture
 def pure_python(monkeypatch):
     """``.py_func`` with pure-Python helpers, so numpy flags reach ``np.errstate``."""
-    for name in ("sign", "reaching_log_arguments", "reaching_exponents_from",
-                 "reaching_from_powers", "_exponents"):
+    for name in ("sign", "reaching_log_arguments", "clamped_reaching_arguments",
+                 "reaching_exponents_from", "reaching_from_powers", "exponents_pair",
+                 "reaching_terms"):
         monkeypatch.setattr(reaching, name, getattr(reaching, name).py_func)
 
 
 def test_table_53_gains_are_the_schema_defaults():
-    inner = GftsmcQrInner()
+    inner = controller_config("thesis").inner
     got = (inner.k1, inner.k2, inner.f0, inner.f1, inner.f2, inner.rho, inner.lam,
            inner.rho_max, inner.sigma)
     assert got == (K1, K2, F0, F1, F2, RHO, LAM, RHO_MAX, SIGMA)
+
+
+def test_packed_and_lanewise_agree_bit_for_bit():
+    for s1 in (0.0, 1e-300, 0.3, 0.999, 1.0, 1.2, 1e5, -2.0):
+        for s2 in (-0.0, 5e-324, -0.7, 3.0, 1e200):
+            assert (reaching.reaching_terms(mvec.PACKED, s1, s2, RP)
+                    == reaching.reaching_terms(mvec.LANEWISE, s1, s2, RP))
 
 
 def _grid():
@@ -133,13 +132,13 @@ def test_no_overflow_in_exponents_up_to_1e300(pure_python):
     """s^600 for |s| up to 1e300 (i.e. 1e180000) is evaluated in log space: no flag at all."""
     with np.errstate(all="raise"):
         for s in (1e300, -1e300, 1e10, 1.001, 1.0, 0.999, 0.5, 1e-10, 1e-100):
-            g1, g2 = reaching_exponents.py_func(s, RP)
+            g1, g2 = reaching.reaching_exponents.py_func(VM, s, np.array(RP))
             assert math.isfinite(g1) and math.isfinite(g2)
             assert g1 == pytest.approx(float(mp_exponents(s)[0]), abs=1e-14)
         # R itself is finite and right for |s| = 1e200 (k₁|s|^1.3 ≈ 1e260)
         for s in (1e200, -1e200):
-            assert reaching_term.py_func(s, RP) == pytest.approx(float(mp_reaching(s)),
-                                                                 rel=1e-12)
+            assert reaching.reaching_term.py_func(VM, s, np.array(RP)) == pytest.approx(
+                float(mp_reaching(s)), rel=1e-12)
 
 
 def test_reaching_term_beyond_float_range_is_signed_infinity():

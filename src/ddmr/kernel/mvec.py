@@ -133,14 +133,13 @@ def _libm_wrapper(module, name: str):
     return fn
 
 
-def _intrinsic(make_wrapper, name: str, n_args: int):
+def _scalar_intrinsic(make_wrapper, name: str, n_args: int):
+    """An intrinsic calling the wrapper function ``make_wrapper`` defines for ``name``."""
     from numba.core import types
     from numba.extending import intrinsic
 
     def codegen(context, builder, signature, args):
-        fn = (make_wrapper(builder.module, name, n_args) if n_args
-              else make_wrapper(builder.module, name))
-        return builder.call(fn, args)
+        return builder.call(make_wrapper(builder.module, name, n_args), args)
 
     if n_args == 2:
         def typer2(typingctx, x, y):
@@ -152,45 +151,89 @@ def _intrinsic(make_wrapper, name: str, n_args: int):
     return intrinsic(typer1)
 
 
-@kernel_function
-def _log_libm(x):
+def _libm_exp(x: float) -> float:
+    return math.exp(x)
+
+
+def _libm_tanh(x: float) -> float:
+    return math.tanh(x)
+
+
+def _libm_cos(x: float) -> float:
+    return math.cos(x)
+
+
+def _libm_sin(x: float) -> float:
+    return math.sin(x)
+
+
+def _libm_log(x: float) -> float:
     """log x with log 0 = −inf and NaN below 0 (libmvec's convention) instead of an error."""
     return math.log(x) if x > 0.0 else (-math.inf if x == 0.0 else math.nan)
 
 
-@kernel_function
-def _pow_libm(x, y):
+def _libm_pow(x: float, y: float) -> float:
     return x ** y
 
 
-if WIDTH > 1:
-    exp = _intrinsic(_lane0_wrapper, "exp", 1)
-    log = _intrinsic(_lane0_wrapper, "log", 1)
-    tanh = _intrinsic(_lane0_wrapper, "tanh", 1)
-    pow = _intrinsic(_lane0_wrapper, "pow", 2)  # noqa: A001 - libmvec's name
-    cos = _intrinsic(_lane0_wrapper, "cos", 1)
-    sin = _intrinsic(_lane0_wrapper, "sin", 1)
-else:
-    @kernel_function
-    def exp(x):
-        return math.exp(x)
+_OPTIONS = {"forceinline": True, "error_model": "numpy", "_nrt": False}
+# name -> (libm function used in pure Python and without libmvec, number of arguments)
+_FUNCTIONS = {"exp": (_libm_exp, 1), "log": (_libm_log, 1), "tanh": (_libm_tanh, 1),
+              "pow": (_libm_pow, 2), "cos": (_libm_cos, 1), "sin": (_libm_sin, 1)}
 
-    @kernel_function
-    def tanh(x):
-        return math.tanh(x)
 
-    @kernel_function
-    def cos(x):
-        return math.cos(x)
+def _function(name: str):
+    """``mvec.<name>``: libm's function when called from Python; in compiled code libmvec's
+    lane 0 (module docstring), or libm's where libmvec is missing."""
+    from numba.extending import overload
 
-    @kernel_function
-    def sin(x):
-        return math.sin(x)
+    libm, n_args = _FUNCTIONS[name]
+    compiled = njit(**_OPTIONS)(libm)
+    target = _scalar_intrinsic(_lane0_wrapper, name, n_args) if WIDTH > 1 else compiled
 
-    log = _log_libm
-    pow = _pow_libm  # noqa: A001
+    if n_args == 1:
+        def python(x):
+            return libm(x)
 
-libm_atan = _intrinsic(lambda module, name: _libm_wrapper(module, name), "atan", 0)
+        @overload(python, jit_options=_OPTIONS)
+        def _one(x):
+            return lambda x: target(x)
+    else:
+        def python(x, y):
+            return libm(x, y)
+
+        @overload(python, jit_options=_OPTIONS)
+        def _two(x, y):
+            return lambda x, y: target(x, y)
+    python.__name__ = python.__qualname__ = name
+    python.__doc__ = f"{name} (libmvec in compiled code, libm in Python)"
+    return python
+
+
+exp = _function("exp")
+log = _function("log")
+tanh = _function("tanh")
+pow = _function("pow")  # noqa: A001 - libmvec's name
+cos = _function("cos")
+sin = _function("sin")
+
+
+def libm_atan(x: float) -> float:
+    """libm's arctan, also in compiled code, where a loop calling it still vectorises."""
+    return math.atan(x)
+
+
+def _register_libm_atan():
+    from numba.extending import overload
+
+    target = _scalar_intrinsic(lambda module, name, n: _libm_wrapper(module, name), "atan", 1)
+
+    @overload(libm_atan, jit_options=_OPTIONS)
+    def _atan(x):
+        return lambda x: target(x)
+
+
+_register_libm_atan()
 
 
 # --- the packing context ----------------------------------------------------------------------
@@ -213,7 +256,7 @@ LANEWISE = VectorMath(False)
 def _register_context_type():
     from numba.core import types
     from numba.core.imputils import lower_constant
-    from numba.extending import models, register_model, typeof_impl
+    from numba.extending import NativeValue, models, register_model, typeof_impl, unbox
 
     class VectorMathType(types.Type):
         def __init__(self, packed: bool):
@@ -229,6 +272,10 @@ def _register_context_type():
     @lower_constant(VectorMathType)
     def _constant(context, builder, ty, value):
         return context.get_constant_null(ty)
+
+    @unbox(VectorMathType)
+    def _unbox(typ, obj, c):  # a marker: its type is all it carries
+        return NativeValue(c.context.get_constant_null(typ))
 
     return VectorMathType
 
@@ -282,14 +329,16 @@ def _each(name: str, scalar, n_args: int):
     from numba.extending import overload
 
     packed = _packed_call(name, n_args) if WIDTH > 1 else None
+    compiled_scalar = scalar  # an overloaded function: compiled code calls its overload
 
     if n_args == 1:
-        def stub(vm, values):  # pragma: no cover - replaced in jit code
-            raise NotImplementedError("each_* functions run inside compiled code only")
+        def stub(vm, values):
+            return tuple(scalar(v) for v in values)
     else:
-        def stub(vm, bases, exponents):  # pragma: no cover - replaced in jit code
-            raise NotImplementedError("each_* functions run inside compiled code only")
+        def stub(vm, bases, exponents):
+            return tuple(scalar(b, e) for b, e in zip(bases, exponents))
     stub.__name__ = stub.__qualname__ = f"each_{name}"
+    stub.__doc__ = f"{name} of every value (packed per module docstring; libm in Python)"
 
     def check(vm):
         if not isinstance(vm, VectorMathType):
@@ -303,7 +352,7 @@ def _each(name: str, scalar, n_args: int):
         else:
             items = "".join(f"call(bases[{j}], exponents[{j}]), " for j in range(n))
             src = f"def impl(vm, bases, exponents):\n    return ({items})\n"
-        namespace = {"call": scalar}
+        namespace = {"call": compiled_scalar}
         exec(src, namespace)  # noqa: S102 - generated from integers only
         return namespace["impl"]
 

@@ -24,7 +24,8 @@ from ddmr.kernel.surfaces import sign
 
 __all__ = ["TANH_POWER_HIGH", "TANH_POWER_LOW", "TANH_LAMBDA_LIMIT", "TANH_ARG_MAX",
            "reaching_log_arguments", "reaching_exponents_from", "reaching_from_powers",
-           "clamped_reaching_arguments", "reaching_terms"]
+           "clamped_reaching_arguments", "exponents_pair", "reaching_terms", "reaching_term",
+           "reaching_exponents"]
 
 TANH_POWER_HIGH = 3.0  # u^ρ > e³: tanh(u^ρ) = 1 to float64 precision (tanh 20 = 1 − 8e-18)
 TANH_POWER_LOW = -60.0  # u^ρ < e^{−60}: a term far below the rounding of g₁
@@ -75,14 +76,10 @@ def reaching_from_powers(s, u, g2, power1, power2, rp):
 
 
 @kernel_function
-def reaching_terms(vm, s1, s2, rp):
-    """(R(s₁), R(s₂)) for the two wheels, so that ṡ = −R(s); the logs, tanhs and exps of the
-    two are evaluated together (``mvec.each_*``). tanh(u^ρ) is needed only between its
-    saturated regimes: a single run skips it when both are saturated (over lanes the branch
-    becomes a select, and either way the regimes are decided from log_p)."""
-    u1 = abs(s1)
-    u2 = abs(s2)
-    log1, log2 = mvec.each_log(vm, (u1, u2))
+def exponents_pair(vm, u1, log1, u2, log2, rp):
+    """(g₁(s₁), g₂(s₁), g₁(s₂), g₂(s₂)) from u = |s| and log u of each. tanh(u^ρ) is needed
+    only between its saturated regimes: a single run skips it when both are saturated (over
+    lanes the branch becomes a select, and either way the regimes are decided from log_p)."""
     lp1, _ = reaching_log_arguments(u1, log1, rp)
     lp2, _ = reaching_log_arguments(u2, log2, rp)
     clp1, clam1 = clamped_reaching_arguments(u1, log1, rp)
@@ -96,6 +93,17 @@ def reaching_terms(vm, s1, s2, rp):
     tl1, tl2 = mvec.each_tanh(vm, (clam1, clam2))
     g11, g21 = reaching_exponents_from(u1, lp1, tp1, tl1, rp)
     g12, g22 = reaching_exponents_from(u2, lp2, tp2, tl2, rp)
+    return g11, g21, g12, g22
+
+
+@kernel_function
+def reaching_terms(vm, s1, s2, rp):
+    """(R(s₁), R(s₂)) for the two wheels, so that ṡ = −R(s); the logs, tanhs and exps of the
+    two are evaluated together (``mvec.each_*``)."""
+    u1 = abs(s1)
+    u2 = abs(s2)
+    log1, log2 = mvec.each_log(vm, (u1, u2))
+    g11, g21, g12, g22 = exponents_pair(vm, u1, log1, u2, log2, rp)
     pa1, pa2 = mvec.each_exp(vm, (g11 * log1, g12 * log2))
     if g21 != 1.0 or g22 != 1.0:
         pb1, pb2 = mvec.each_exp(vm, (g21 * log1, g22 * log2))
@@ -104,3 +112,20 @@ def reaching_terms(vm, s1, s2, rp):
         pb2 = u2
     return (reaching_from_powers(s1, u1, g21, pa1, pb1, rp),
             reaching_from_powers(s2, u2, g22, pa2, pb2, rp))
+
+
+@kernel_function
+def reaching_term(vm, s, rp):
+    """R(s) for one value (``reaching_terms`` of the pair (s, s))."""
+    return reaching_terms(vm, s, s, rp)[0]
+
+
+@kernel_function
+def reaching_exponents(vm, s, rp):
+    """(g₁(s), g₂(s)); at s = 0, (f₀, 1) (the limits)."""
+    u = abs(s)
+    if u == 0.0:
+        return rp[2], 1.0
+    log_u = mvec.log(u)
+    g1, g2, _, _ = exponents_pair(vm, u, log_u, u, log_u, rp)
+    return g1, g2

@@ -19,8 +19,8 @@ from ddmr.config.params import RobotParams
 from ddmr.config import load_scenario
 from ddmr.config.schema import (InitialState, OpenLoopController, Scenario, SimSettings,
                                    TorqueStep)
-from ddmr.sim.engine import STATE_LIMIT
-from ddmr.sim.setup import build_inputs
+from ddmr.kernel.loop import STATE_LIMIT
+from ddmr.sim.inputs import build_inputs
 from ddmr.sim.simulate import simulate, simulate_inputs
 
 TABLE_5_1 = RobotParams()
@@ -170,11 +170,11 @@ def test_rk4_order_of_convergence():
 
 def test_heading_trig_carried_through_a_control_period_matches_the_heading():
     """``rk4_step`` returns cos θ, sin θ of the new heading by angle addition from those it was
-    given, so a control period calls the library once (``advance_period``). Over four substeps,
+    given, so a control period calls the library once. Over four substeps,
     for slow turns (series shift) and fast ones (|Δθ| > SERIES_SHIFT_LIMIT: library shift), the
     carried values stay within 2e-15 of math.cos/sin of the integrated θ."""
     from ddmr.kernel.model.dynamics import SERIES_SHIFT_LIMIT
-    from ddmr.sim.engine import rk4_step
+    from ddmr.kernel.plant import rk4_step
 
     P = RobotParams(a=0.1).as_array()
     for theta0, wr, wl, h in ((0.3, 20.0, 5.0, 2.5e-4), (-2.9, -3.0, 4.0, 2.5e-4),
@@ -274,3 +274,61 @@ def test_open_loop_torque_steps_are_held_from_their_sample():
     res = simulate(scenario)
     before, after = res.t < 1.0 - 1e-12, res.t >= 1.0 - 1e-12
     assert np.all(res.tau[before] == [0.2, 0.1]) and np.all(res.tau[after] == [-0.3, 0.0])
+
+
+# --- the recording policy ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("every", [1, 7, 10, None])
+def test_recording_every_kth_sample_keeps_those_rows_and_the_same_metrics(every):
+    """Every k-th sample of a run equals the rows of the full recording, the final state is the
+    last sample's whether recorded or not, and the metrics (accumulated in the loop from every
+    sample) equal those computed from the full traces, bit for bit."""
+    from ddmr.analysis.metrics import METRIC_NAMES, compute_metrics
+    from ddmr.sim.results import Record
+
+    scenario = load_scenario("thesis-disturbed", ["sim.t_final=2.0"])
+    full = simulate(scenario)
+    part = simulate(scenario, record=Record(every=every))
+    step = every or 1
+    kept = 0 if every is None else (full.samples - 1) // every + 1
+    assert part.samples == full.samples and part.states.shape == (kept, 7)
+    np.testing.assert_array_equal(part.states, full.states[::step][:kept])
+    np.testing.assert_array_equal(part.tau, full.tau[::step][:kept])
+    np.testing.assert_array_equal(part.reports, full.reports[::step][:kept])
+    np.testing.assert_array_equal(part.t, full.t[::step][:kept])
+    assert part.final_state() == full.final_state()
+    a, b = compute_metrics(full), compute_metrics(part)
+    for name in METRIC_NAMES:
+        assert a[name] == b[name], name
+    if every is not None and every > 1:
+        assert b["recorded_every"] == every and "recorded_every" not in a
+        with pytest.raises(ValueError, match="thresholds"):
+            compute_metrics(part, pos_tol=0.05)
+
+
+def test_recording_a_diverging_run_every_kth_sample():
+    tau = 1e9  # the run of test_state_above_limit_is_caught_with_its_name
+    scenario = _open_loop(tau, tau, t_final=1.0)
+    full = simulate(scenario)
+    part = simulate(scenario, record=3)
+    assert part.divergence == full.divergence and part.samples == full.samples
+    np.testing.assert_array_equal(part.states, full.states[::3])
+    np.testing.assert_array_equal(part.final, full.states[-1])
+
+
+def test_decimated_recording_of_a_long_run_needs_a_tenth_of_the_memory():
+    """The traces are the memory: a 200 s run recorded every 10th sample keeps a tenth of the
+    rows (the issue's target is ≤ 1/8 of full recording), and the arrays are views of the
+    loop's output, not copies."""
+    import tracemalloc
+
+    scenario = load_scenario("thesis-circle", ["sim.t_final=200.0"])
+    simulate(load_scenario("thesis-circle", ["sim.t_final=0.01"]), record=10)  # compile first
+    peaks = {}
+    for every in (1, 10):
+        tracemalloc.start()
+        res = simulate(scenario, record=every)
+        peaks[every] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        del res
+    assert peaks[10] <= peaks[1] / 8, peaks
