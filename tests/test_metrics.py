@@ -8,12 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from ddmr.control.surfaces import gft, surface_vector
 from ddmr.analysis.metrics import (
-    METRIC_NAMES, N_ACC, SLIDING_METRICS, TRACKING_METRICS, accumulate_trace, compute_metrics,
-    finite_time_bound, metrics_config, metrics_finalize, metrics_finalize_into, metrics_init,
-    metrics_dict, metrics_update, spectral_share, tracking_error_sample,
+    METRIC_NAMES, SLIDING_METRICS, TRACKING_METRICS, compute_metrics, finite_time_bound,
+    metrics_dict, spectral_share,
 )
+from ddmr.kernel.accumulator import (
+    N_ACC, accumulate_trace, metrics_config, metrics_finalize, metrics_finalize_into,
+    metrics_init, metrics_initial, metrics_update, tracking_error_sample,
+)
+from ddmr.kernel.surfaces import gft_libm as gft
 from ddmr.config.schema import (
     CascadeController, InitialState, OpenLoopController, Scenario, SimSettings,
 )
@@ -22,6 +25,11 @@ from ddmr.sim.results import Divergence, SimResult
 
 CASCADE_REPORTS = ("x_d", "y_d", "theta_d", "x_e", "y_e", "theta_e", "e_r", "e_l", "s_r",
                    "s_l", "guard_count")
+
+
+def test_initial_accumulator_tuple_equals_the_array():
+    np.testing.assert_array_equal(np.array(metrics_initial()), metrics_init())
+    assert len(metrics_initial()) == N_ACC
 
 
 def _run(t_end, T, pos=None, head=None, tau_r=None, tau_l=None, wr=None, wl=None, s_r=None,
@@ -272,7 +280,7 @@ def test_finite_time_bound_hand_formula_and_none_cases():
 
 def test_finite_time_bound_holds_for_the_sliding_dynamics():
     # integrate ẋ = −G(x) (the motion on s = 0) by RK4 and check the time to reach |x| < 1e-9
-    sp = surface_vector(5.0, 1.0, 1.2, 1.4, 1.0, 0.6)
+    sp = (5.0, 1.0, 1.2, 1.4, 1.0, 0.6)
     for x0 in (1.5, 4.0, -20.0):
         x, t, h = x0, 0.0, 1e-5
         while abs(x) > 1e-9 and t < 10.0:

@@ -43,12 +43,12 @@ def _symbolic_robot(p: dict):
 
 
 def _symbolic_P(p: dict) -> np.ndarray:
-    """The kernel parameter vector with sympy entries, built by ``RobotParams.as_array``'s own
-    code (its float buffer swapped for an object array)."""
-    shim = SimpleNamespace(array=np.array, empty=lambda n: np.empty(n, dtype=object),
-                           ndarray=np.ndarray)
-    with mock.patch.object(ddmr.params, "np", shim):
-        P = RobotParams.as_array(_symbolic_robot(p))
+    """The kernel parameter vector with sympy entries, built by the kernel's own code
+    (``ddmr.kernel.model.parameters.derived_parameters`` is plain arithmetic)."""
+    from ddmr.kernel.model.parameters import PARAM_NAMES, derived_parameters
+
+    values = derived_parameters(**{name: p[name] for name in derivation.PARAM_NAMES})
+    P = np.array([values[name] for name in PARAM_NAMES], dtype=object)
     assert len(P) == len(PARAM_INDEX) and all(isinstance(e, sp.Basic) for e in P)
     return P
 
@@ -223,9 +223,10 @@ def test_mass_matrix_equals_coded_formula_symbolically(deriv):
     assert _zero(deriv.E_bar - sp.eye(2))
 
 
-def test_coriolis_equals_coded_term_symbolically(deriv):
+def test_coriolis_equals_coded_term_symbolically(deriv, monkeypatch):
     """V̄η (derived) equals ``coriolis_torque`` evaluated on symbols; V̄ has the skew form
     [[0, c θ̇], [−c θ̇, 0]] with c = ``coriolis_coefficient``."""
+    monkeypatch.setattr(dynamics, "body_velocity", dynamics.body_velocity.py_func)
     P = _symbolic_P(deriv.p)
     phrd, phld = deriv.eta
     coded = sp.Matrix(coriolis_torque.py_func(P, phrd, phld))

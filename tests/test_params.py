@@ -101,24 +101,17 @@ def test_as_array_layout(p):
         assert arr[idx] == pytest.approx(expected[name], rel=1e-13), name
 
 
-def test_dynamics_index_literals_agree_with_param_index():
-    """model/dynamics.py duplicates indices as literals for numba; each one must name the same
-    slot as PARAM_INDEX. The literal names are mapped to PARAM_INDEX keys by spelling."""
-    source = Path(dynamics.__file__).read_text()
-    literal_names = set(re.findall(r"\b_[A-Z][A-Z0-9_]*\b", source))
-    by_upper = {k.upper().replace("OMEGA", "OM"): k for k in PARAM_INDEX}
+def test_kernel_index_literals_agree_with_param_index():
+    """The compiled code indexes the parameter vector with module-level integer literals
+    (``ddmr.kernel.model.parameters``); each one must name the same slot as PARAM_INDEX."""
+    from ddmr.kernel.model import parameters
+
+    by_upper = {k.upper(): k for k in PARAM_INDEX}
     checked = 0
-    for lit in sorted(literal_names):
-        key = by_upper.get(lit[1:])
-        if key is None or not isinstance(getattr(dynamics, lit, None), int):
-            continue
-        assert getattr(dynamics, lit) == PARAM_INDEX[key], (lit, key)
+    for lit, key in by_upper.items():
+        assert getattr(parameters, lit) == PARAM_INDEX[key], (lit, key)
         checked += 1
-    expected = {"_M_C", "_A", "_D", "_R", "_I_W", "_M", "_I", "_M11", "_M12", "_C", "_M_V",
-                "_I_OM"}
-    present = {lit for lit in expected if hasattr(dynamics, lit)}
-    assert present == expected
-    assert checked >= len(expected)
+    assert checked == len(PARAM_INDEX) == parameters.N_PARAMS
 
 
 POSITIVE_FIELDS = ["m_c", "m_w", "D", "r", "I_c", "I_m", "I_w"]

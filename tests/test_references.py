@@ -30,10 +30,8 @@ REFERENCES = {
 def _derivs(ref, t):
     kind, rp = REFERENCE_KINDS[ref.type], ref.as_vector()
     out = np.empty((len(t), 8))
-    buf = np.empty(8)
     for i, ti in enumerate(t):
-        position_derivatives(kind, rp, ti, buf)
-        out[i] = buf
+        out[i] = position_derivatives(kind, rp, ti)
     return out
 
 
@@ -110,17 +108,15 @@ def test_waypoint_spline_interpolates_and_is_C3():
     pts = [(0, 0), (1, 1), (2, 0), (3, 1), (4, 0)]
     times = [0, 2, 3.5, 5, 7]
     rp = spline_vector(pts, times, speed=0.5, degree=5)
-    buf = np.empty(8)
     for (x, y), ti in zip(pts, times):
-        position_derivatives(SPLINE, rp, float(ti), buf)
+        buf = position_derivatives(SPLINE, rp, float(ti))
         assert buf[0] == pytest.approx(x, abs=1e-12) and buf[4] == pytest.approx(y, abs=1e-12)
-    position_derivatives(SPLINE, rp, 0.0, buf)
+    buf = position_derivatives(SPLINE, rp, 0.0)
     assert (buf[1], buf[5]) == pytest.approx((0.5 / math.sqrt(2), 0.5 / math.sqrt(2)))
     assert (buf[2], buf[6]) == pytest.approx((0.0, 0.0), abs=1e-12)
-    left, right = np.empty(8), np.empty(8)
     for ti in times[1:-1]:
-        position_derivatives(SPLINE, rp, ti - 1e-9, left)
-        position_derivatives(SPLINE, rp, ti + 1e-9, right)
+        left = position_derivatives(SPLINE, rp, ti - 1e-9)
+        right = position_derivatives(SPLINE, rp, ti + 1e-9)
         np.testing.assert_allclose(left, right, atol=1e-6)
 
 

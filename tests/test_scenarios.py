@@ -147,7 +147,7 @@ def _error(source="thesis-circle", overrides=(), text=None) -> str:
     (["sim.t_final=0.0105"], "sim: t_final (0.0105) must be a whole number of control periods"),
     (["seed=-1"], "seed: input should be greater than or equal to 0, got -1"),
     (["controller.type=pid"], "controller: unknown type 'pid'"),
-    (["controller.inner.law=foo"], "controller.inner: unknown law 'foo'; expected one of"),
+    (["controller.inner.law=foo"], "controller.inner: unknown inner law 'foo'; known:"),
     (["robot=3"], "robot: input should be a valid dictionary"),
     (["robot.r.x=1"], "robot.r is a value, not a table"),
     (["noequals"], "expected dotted.key=value"),

@@ -58,13 +58,12 @@ def _field(gain: Gain) -> tuple[Any, Any]:
             gain.default)
 
 
-def _parity_validator(names_rules: dict[str, str]):
+def _parity_validator(names_rules: dict[str, tuple[str, bool]]):
     def check(cls, value, info):
-        rule = names_rules.get(info.field_name)
-        if rule == "even" and value % 2:
-            raise ValueError(f"must be an even integer, got {value}")
-        if rule == "odd" and value % 2 == 0:
-            raise ValueError(f"must be an odd integer, got {value}")
+        rule, positive = names_rules[info.field_name]
+        if (rule == "even" and value % 2) or (rule == "odd" and value % 2 == 0):
+            raise ValueError(f"must be a {'positive ' if positive else ''}{rule} integer, "
+                             f"got {value}")
         return value
     return check
 
@@ -81,7 +80,7 @@ def _group_model(name: str, gains: list[tuple[str, Gain]]) -> type[LawConfig]:
         else:
             fields[local] = _field(gain)
             if gain.integer in ("even", "odd"):
-                parity[local] = gain.integer
+                parity[local] = (gain.integer, gain.low == 0.0 and gain.low_open)
     for head, members in groups.items():
         sub = _group_model(f"{name}_{head}", members)
         fields[head] = (sub, sub())
