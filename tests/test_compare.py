@@ -14,6 +14,7 @@ import pytest
 
 import ddmr
 from ddmr.studies import compare as cmp
+from ddmr.studies.compare import columns, figures, plan, records, runner, tables, verdict_text
 from ddmr.config.registry import controller_config
 from ddmr.analysis.metrics import compute_metrics
 from ddmr.config.params import RobotParams
@@ -256,6 +257,22 @@ def test_thesis_controllers_distinct_and_include_aliases():
     assert all(dumps.count(d) == 1 for d in dumps)
     assert names[:2] == ["thesis", "thesis-literal"]
     assert "thesis-gftsm+gftsmc-qr" not in names  # the alias "thesis" stands for it
+
+
+def test_package_reexports_its_modules_api():
+    assert all(hasattr(cmp, name) for name in cmp.__all__)
+    assert (cmp.Column, cmp.COLUMNS, cmp.HEADLINE) == (columns.Column, columns.COLUMNS,
+                                                       columns.HEADLINE)
+    assert (cmp.RunRecord, cmp.Comparison, cmp.lost_threshold) == (
+        records.RunRecord, records.Comparison, records.lost_threshold)
+    assert (cmp.DEFAULT_LOST_TOL, cmp.LOST_FLOOR) == (records.DEFAULT_LOST_TOL,
+                                                      records.LOST_FLOOR) == (1.0, 0.1)
+    assert cmp.with_controller is plan.with_controller
+    assert cmp.thesis_scenarios is plan.thesis_scenarios
+    assert cmp.run_comparison is runner.run_comparison
+    assert cmp.MAX_FIGURE_LINES == figures.MAX_FIGURE_LINES == 8
+    assert cmp.write_comparison is tables.write_comparison
+    assert cmp.verdict is verdict_text.verdict
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

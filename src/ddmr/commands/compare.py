@@ -4,8 +4,8 @@
     ddmr compare thesis [--out DIR]          # built-in: every controller, the thesis scenarios
 
 Writes ``comparison.csv``, ``comparison.md``, ``comparison.json`` and overlay figures under
-``DIR/figures/<scenario>/`` (see ``ddmr.compare`` and docs/compare.md). Unknown names: one
-``error:`` line, exit status 2. Runs that diverge are recorded, not fatal.
+``DIR/figures/<scenario>/`` (see ``ddmr.studies.compare`` and docs/compare.md). Unknown
+names: one ``error:`` line, exit status 2. Runs that diverge are recorded, not fatal.
 """
 
 from __future__ import annotations
