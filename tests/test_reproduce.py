@@ -10,7 +10,10 @@ import base64
 import io
 import json
 import math
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +22,8 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from ddmr.studies import reproduce as R
+from ddmr.studies.reproduce.claims_finite_time import _bound
+from ddmr.studies.reproduce.claims_tracking import _torque_claim
 from ddmr.cli import app
 from ddmr.config.params import RobotParams
 from ddmr.analysis.report import ERRATA, VERDICTS
@@ -169,9 +174,9 @@ def test_posture_error_decays_at_the_reference_turn_rate(claims):
 def test_eq_2_40_bound_and_its_small_error_extension():
     surface = load_scenario("thesis-circle").controller.inner.surface  # α 5, β 1, ε 1, δ 0.6
     x0 = math.pi / 2
-    assert R._bound(x0, surface) == pytest.approx(math.log(x0) / 5 + 1 / 0.4, rel=1e-14)
-    assert R._bound(0.5, surface) == pytest.approx(0.5**0.4 / 0.4, rel=1e-14)
-    assert R._bound(0.0, surface) == 0.0
+    assert _bound(x0, surface) == pytest.approx(math.log(x0) / 5 + 1 / 0.4, rel=1e-14)
+    assert _bound(0.5, surface) == pytest.approx(0.5**0.4 / 0.4, rel=1e-14)
+    assert _bound(0.0, surface) == 0.0
 
 
 def test_verdicts_follow_the_measurements():
@@ -187,7 +192,7 @@ def test_verdicts_follow_the_measurements():
     runs.results["circle_2_1_30"] = runs["circle_omega2"]
     assert R.claim_velocity_2(runs).verdict == "confirmed"
     # a 150 N m actuator limit makes the first-period torque exactly 150 N m
-    saturated = R._torque_claim(runs, "saturated_origin", "x", "5.13", "limited")
+    saturated = _torque_claim(runs, "saturated_origin", "x", "5.13", "limited")
     assert saturated.measured["first_period_torque_Nm"] == pytest.approx(150.0, abs=1e-9)
     assert saturated.verdict == "confirmed"
 
@@ -208,6 +213,21 @@ def test_errata_cite_tests_that_exist():
             assert path.is_file(), ref
             assert re.search(rf"^def {re.escape(name)}\(", path.read_text(encoding="utf-8"),
                              re.M), ref
+
+
+def test_import_selects_no_backend_and_no_other_study():
+    """Importing the reproduction leaves matplotlib's backend alone and loads no other study."""
+    code = ("import sys, matplotlib\n"
+            "before = matplotlib.rcParams._get_backend_or_none()\n"
+            "import ddmr.studies.reproduce\n"
+            "print(matplotlib.rcParams._get_backend_or_none() == before,"
+            " 'matplotlib.pyplot' in sys.modules,"
+            " [m for m in sys.modules if m.startswith('ddmr.studies.')"
+            " and not m.startswith('ddmr.studies.reproduce')])\n")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                          check=True)
+    assert done.stdout.strip() == "True False []"
 
 
 def test_cli_unknown_target_is_one_line_exit_2(tmp_path):

@@ -1,0 +1,85 @@
+"""``reproduce_thesis``: run chapter 5, check its claims, render its figures and write them with
+``claims.json`` and a self-contained ``report.html`` (``ddmr.analysis.report``), each atomically."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ddmr._version import __version__
+from ddmr.analysis.report import (Claim, FigureEntry, Provenance, claims_to_json,
+                                  render_report)
+from ddmr.sim.files import atomic_path, git_commit, jsonable
+from ddmr.studies.reproduce.claims import evaluate_claims
+from ddmr.studies.reproduce.experiments import NOTES, Runs, run_experiments
+from ddmr.studies.reproduce.figures import DPI, render_figures
+
+__all__ = ["Reproduction", "reproduce_thesis"]
+
+
+@dataclass
+class Reproduction:
+    """What ``reproduce_thesis`` produced."""
+
+    out_dir: Path
+    runs: Runs
+    claims: list[Claim]
+    figures: list[FigureEntry]
+    comparisons: list[FigureEntry]
+    provenance: Provenance
+    files: list[Path] = field(default_factory=list)
+
+    def counts(self) -> dict[str, int]:
+        return {v: sum(c.verdict == v for c in self.claims)
+                for v in ("confirmed", "refuted", "not measurable")}
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
+def _provenance(command: str, start: float) -> Provenance:
+    """Version, commit, date, command, runtime since ``start`` (``time.perf_counter``), Python
+    and platform of this reproduction."""
+    return Provenance(
+        version=__version__, commit=git_commit() or "unknown",
+        date=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S"), command=command,
+        runtime_s=time.perf_counter() - start, python=sys.version.split()[0],
+        platform=platform.platform())
+
+
+def _write_files(out: Path, figures: list[FigureEntry], comparisons: list[FigureEntry],
+                 claims: list[Claim], prov: Provenance) -> list[Path]:
+    """Write every figure's PNG, ``claims.json`` and ``report.html`` into ``out``."""
+    files = []
+    for entry in figures + comparisons:
+        _write_bytes(out / entry.file, entry.png)
+        files.append(out / entry.file)
+    claims_json = json.dumps(jsonable(claims_to_json(claims, prov)), indent=2, allow_nan=False,
+                             ensure_ascii=False)
+    _write_bytes(out / "claims.json", claims_json.encode("utf-8"))
+    html = render_report(figures, claims, comparisons=comparisons, notes=list(NOTES),
+                         provenance=prov)
+    _write_bytes(out / "report.html", html.encode("utf-8"))
+    return files + [out / "claims.json", out / "report.html"]
+
+
+def reproduce_thesis(out_dir: str | Path, *, dpi: int = DPI,
+                     command: str = "ddmr.studies.reproduce.reproduce_thesis") -> Reproduction:
+    """Run chapter 5, write its figures, ``claims.json`` and ``report.html`` into ``out_dir``
+    (created if missing; each file replaced atomically)."""
+    start = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = run_experiments()
+    claims = evaluate_claims(runs)
+    figures, comparisons = render_figures(runs, dpi=dpi)
+    prov = _provenance(command, start)
+    files = _write_files(out, figures, comparisons, claims, prov)
+    return Reproduction(out, runs, claims, figures, comparisons, prov, files)
