@@ -192,7 +192,7 @@ def test_super_twisting_integrator():
 
 
 def test_backstepping_is_computed_torque_on_body_speeds():
-    from ddmr.kernel.loop import computed_torque
+    from ddmr.kernel.cascade import computed_torque
 
     # equal wheel-speed errors: pure v error, k_v ė on each wheel through M̄
     u_r, u_l, (s_v, s_w), _, _ = inner_step("backstepping", (50.0, 50.0), (0.0, 0.0),

@@ -18,7 +18,7 @@ from ddmr.config.schema import CascadeController, CircleReference, InitialState,
 from ddmr.config.schema import SimSettings
 from ddmr.kernel import mvec
 from ddmr.kernel.laws.inner.gftsmc_qr import LAW as GFTSMC_QR
-from ddmr.kernel.loop import computed_torque
+from ddmr.kernel.cascade import computed_torque
 from ddmr.kernel.model.dynamics import coriolis_torque, mass_times, wheel_acceleration
 from ddmr.sim import simulate
 from oracles import FLOOR, INNER, REACHING, ROT, TRANS, coriolis_matrix

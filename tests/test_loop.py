@@ -19,7 +19,7 @@ from ddmr.config.params import RobotParams
 from ddmr.config import load_scenario
 from ddmr.config.schema import (InitialState, OpenLoopController, Scenario, SimSettings,
                                    TorqueStep)
-from ddmr.kernel.loop import STATE_LIMIT
+from ddmr.kernel.checks import STATE_LIMIT
 from ddmr.sim.inputs import build_inputs
 from ddmr.sim.simulate import simulate, simulate_inputs
 

@@ -21,7 +21,7 @@ from importlib import metadata
 from types import ModuleType
 from typing import Any
 
-from ddmr.errors import ScenarioError, UserError
+from ddmr.errors import ScenarioError
 from ddmr.kernel.laws import builtin_inner_laws, builtin_outer_laws
 from ddmr.kernel.laws.declaration import InnerLaw, Law, OuterLaw
 

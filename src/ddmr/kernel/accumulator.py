@@ -22,7 +22,6 @@ applied) contributes nothing. The run's duration is t_N − t_0. See ``docs/metr
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from numba import njit

@@ -45,18 +45,18 @@ LANES = 1
 from ddmr.kernel import mvec  # noqa: E402
 from ddmr.kernel.accumulator import (METRIC_NAMES, N_ACC, metrics_finalize_into,  # noqa: E402
                                      metrics_initial, metrics_step, tracking_error_sample)
+from ddmr.kernel.cascade import (clip_torque, computed_torque, open_loop_torque,  # noqa: E402
+                                 wheel_references)
+from ddmr.kernel.checks import first_bad, signal_value, suspect  # noqa: E402
 from ddmr.kernel.disturbances import external_torque, matched_term  # noqa: E402
 from ddmr.kernel.model.dynamics import (N_STATE, SERIES_SHIFT_LIMIT,  # noqa: E402
-                                        coriolis_torque, mass_times, sincos_shift,
-                                        sincos_shift_series)
-from ddmr.kernel.model.kinematics import body_velocity, posture_error, wheel_speeds  # noqa: E402
+                                        sincos_shift, sincos_shift_series)
+from ddmr.kernel.model.kinematics import body_velocity, posture_error  # noqa: E402
 from ddmr.kernel.model.parameters import D, N_PARAMS, R  # noqa: E402
 from ddmr.kernel.plant import rk4_increments  # noqa: E402
 from ddmr.kernel.references import tracking_reference  # noqa: E402
-from ddmr.kernel.rows import (first_nonfinite, load_rows, store_rows,  # noqa: E402
-                              tuple_get, tuple_max_abs, tuple_sum)
+from ddmr.kernel.rows import load_rows, store_rows  # noqa: E402
 
-STATE_LIMIT = 1e10  # [state units] a state beyond this in magnitude counts as diverged
 N_METRICS = len(METRIC_NAMES)
 
 
@@ -130,43 +130,6 @@ N_W = N_ROWS * L
 # --- the cascade ------------------------------------------------------------------------------
 
 @kernel_function
-def wheel_references(memory, phi_r, phi_l, phi_r_dot, phi_l_dot, Pn, T, tau_f, v_c, omega_c):
-    """One control step of the wheel references, as a pure function of the cascade's memory
-    (φ_rd, φ_ld, φ̇_rd and φ̇_ld of the last step, φ̈_rd, φ̈_ld, started).
-
-    Wheel-speed commands φ̇_d = (v_c ± D ω_c)/r; φ̈_d by the first-order filtered difference with
-    time constant tau_f [s]; on the first step φ_d starts at the actual wheel angles. Returns
-    (memory′, φ̇_rd, φ̇_ld, e_r, e_l, ė_r, ė_l); φ_d itself advances by T φ̇_d after the step."""
-    phi_rd, phi_ld, prev_rd, prev_ld, acc_rd, acc_ld, started = memory
-    rd_dot, ld_dot = wheel_speeds(Pn[R], Pn[D], v_c, omega_c)
-    if started == 0.0:
-        phi_rd = phi_r
-        phi_ld = phi_l
-        prev_rd = rd_dot
-        prev_ld = ld_dot
-        started = 1.0
-    gain = T / (tau_f + T)
-    acc_rd = acc_rd + gain * ((rd_dot - prev_rd) / T - acc_rd)
-    acc_ld = acc_ld + gain * ((ld_dot - prev_ld) / T - acc_ld)
-    return ((phi_rd, phi_ld, rd_dot, ld_dot, acc_rd, acc_ld, started), rd_dot, ld_dot,
-            phi_rd - phi_r, phi_ld - phi_l, rd_dot - phi_r_dot, ld_dot - phi_l_dot)
-
-
-@kernel_function
-def computed_torque(Pn, u_r, u_l, phi_r_dot, phi_l_dot):
-    """τ = M̄u + V̄(θ̇)η [N m] with the controller's model ``Pn``."""
-    mr, ml = mass_times(Pn, u_r, u_l)
-    cr, cl = coriolis_torque(Pn, phi_r_dot, phi_l_dot)
-    return mr + cr, ml + cl
-
-
-@kernel_function
-def clip_torque(tau, limit):
-    """τ clipped to [−limit, limit] [N m]."""
-    return min(max(tau, -limit), limit)
-
-
-@kernel_function
 def cascade_step(t, X, cos_theta, sin_theta, ref, Pn, og, ok, ig, ik, cfg, cm, om, im, T):
     """The cascade at sample time t [s] on state X (heading trig cos θ, sin θ), reference ref
     = (x_d, y_d, θ_d, v_d, ω_d, cos θ_d, sin θ_d): reference → posture error → outer law
@@ -200,63 +163,6 @@ def cascade_step(t, X, cos_theta, sin_theta, ref, Pn, og, ok, ig, ik, cfg, cm, o
     return clip_torque(tau_r, limit), clip_torque(tau_l, limit), channels, cm, om, im
 
 
-@kernel_function
-def open_loop_torque(schedule, n_rows, t):
-    """The torques [N m] of the last schedule row (t_start [s], τ_r, τ_l) with t_start ≤ t."""
-    tau_r = 0.0
-    tau_l = 0.0
-    for j in range(n_rows):
-        if schedule[j, 0] <= t:
-            tau_r = schedule[j, 1]
-            tau_l = schedule[j, 2]
-    return tau_r, tau_l
-
-
-# --- divergence -------------------------------------------------------------------------------
-
-@kernel_function
-def first_bad(X, tau_r, tau_l, ext_r, ext_l, channels):
-    """Index of the first non-finite or out-of-range signal of a sample in
-    (state…, τ_r, τ_l, τ_ext_r, τ_ext_l, channels…), or −1 when all are sound."""
-    for j in range(N_STATE):  # X: a UniTuple, whose run-time index numba supports
-        if not (abs(X[j]) <= STATE_LIMIT):
-            return j
-    if not math.isfinite(tau_r):
-        return N_STATE
-    if not math.isfinite(tau_l):
-        return N_STATE + 1
-    if not math.isfinite(ext_r):
-        return N_STATE + 2
-    if not math.isfinite(ext_l):
-        return N_STATE + 3
-    j = first_nonfinite(channels)
-    return -1 if j < 0 else N_STATE + 4 + j
-
-
-@kernel_function
-def signal_value(X, tau_r, tau_l, ext_r, ext_l, channels, index):
-    """The value of signal ``index`` in the order of ``first_bad``."""
-    if index < N_STATE:
-        return X[index]
-    if index == N_STATE:
-        return tau_r
-    if index == N_STATE + 1:
-        return tau_l
-    if index == N_STATE + 2:
-        return ext_r
-    if index == N_STATE + 3:
-        return ext_l
-    return tuple_get(channels, index - N_STATE - 4)
-
-
-@kernel_function
-def _suspect(X, tau_r, tau_l, channels):
-    """1.0 when a sample may hold a bad signal (cheap, vectorisable), else 0.0: a NaN or an Inf
-    among the torques and channels makes their sum non-finite."""
-    total = tau_r + tau_l + tuple_sum(channels)
-    return 0.0 if (total - total == 0.0 and tuple_max_abs(X) <= STATE_LIMIT) else 1.0
-
-
 # --- the group loop ---------------------------------------------------------------------------
 
 @kernel_function
@@ -283,7 +189,7 @@ def _controller_stage(W, t, T, ref, schedule, n_sched):
             store_rows(W, W_CH, i, channels, L)
         W[W_TAU + i] = tau_r
         W[W_TAU + L + i] = tau_l
-        W[W_SUSPECT + i] = _suspect(X, tau_r, tau_l, channels)
+        W[W_SUSPECT + i] = suspect(X, tau_r, tau_l, channels)
 
 
 @kernel_function
