@@ -131,7 +131,7 @@ def test_dask_local_cluster_gives_the_local_table(scenario, tmp_path):
 def test_refuses_different_parameters(scenario, tmp_path):
     run_sweep(_plan(scenario, runs=2), tmp_path / "s", workers=1, progress=False,
               figures=False)
-    with pytest.raises(UserError, match="--seed was 7, now 8"):
+    with pytest.raises(UserError, match=r"\(seed was 7, now 8\)"):
         run_sweep(_plan(scenario, runs=2, seed=8), tmp_path / "s", workers=1, progress=False)
     with pytest.raises(UserError, match="scenario differs"):
         other = load_scenario("thesis-disturbed", SHORT + ["robot.r=0.06"])
@@ -201,6 +201,8 @@ def test_cli_user_errors_are_one_line(tmp_path, extra, message):
 def test_cli_missing_out_and_changed_command(tmp_path, scenario):
     res = _cli("sweep", "thesis-circle", "--runs", "2")
     assert res.returncode == 2 and res.stderr.startswith("error: give --out")
+    res = _cli("sweep", "thesis-circle", "--out", str(tmp_path / "no-runs"))
+    assert res.returncode == 2 and res.stderr.startswith("error: give --runs")
     scen_file = tmp_path / "scen.toml"
     scen_file.write_text(scenario_to_toml(scenario))
     ok = _cli("sweep", str(scen_file), "--runs", "2", "--workers", "1", "--no-progress",
@@ -216,10 +218,10 @@ def test_cli_missing_out_and_changed_command(tmp_path, scenario):
 
 
 def test_plan_rejects_bad_numbers(scenario):
-    with pytest.raises(UserError, match="--runs"):
+    with pytest.raises(UserError, match="^runs: must be at least 1, got 0$"):
         SweepPlan(scenario=scenario, runs_per_point=0, seed=0)
     with pytest.raises(UserError, match="more than once"):
         _plan(scenario, vary=["initial.x=0:1"], grid=["initial.x=1,2"])
-    with pytest.raises(UserError, match="give --runs"):
+    with pytest.raises(UserError, match="^runs: the number of runs is required"):
         plan_from_options(scenario, runs=None, seed=0)
     assert os.cpu_count() >= 1

@@ -20,6 +20,11 @@ from ddmr.errors import UserError, exit_on_user_error
 
 __all__ = ["register", "sweep_command"]
 
+# the options that set each parameter of ddmr.studies.sweep (its errors name the parameters)
+_OPTIONS = {"runs": "--runs", "seed": "--seed", "vary": "--vary", "grid": "--grid",
+            "chunk_size": "--chunk-size", "mode": "--mode", "out": "--out",
+            "workers": "--workers", "scheduler": "--scheduler"}
+
 
 @exit_on_user_error
 def sweep_command(
@@ -48,25 +53,27 @@ def sweep_command(
     chunk_size: Annotated[int, typer.Option(
         "--chunk-size", help="Runs per chunk file (the unit of resuming).")] = 256,
     mode: Annotated[str, typer.Option(
-        "--mode", help="fast (SIMD lanes for the thesis cascade) or exact; both are "
-                       "bit-equal to `ddmr run` (docs/sweeps.md).")
+        "--mode", help="fast (a chunk's runs of one controller advance together as SIMD "
+                       "lanes, for every controller; small groups take the exact loop) or "
+                       "exact; both are bit-equal to `ddmr run` (docs/sweeps.md).")
     ] = "fast",
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Simulate many variations of SCENARIO; one Parquet row of metrics per run."""
     from ddmr.config import load_scenario
-    from ddmr.studies.sweep import plan_from_options, run_sweep
+    from ddmr.studies.sweep import SweepError, plan_from_options, run_sweep
 
     if out is None:
         raise UserError("give --out DIR (the sweep's directory; the same DIR resumes it)")
-    if workers is not None and workers < 1:
-        raise UserError(f"--workers must be at least 1, got {workers}")
-    if scheduler is not None and not scheduler.strip():
-        raise UserError("--scheduler: empty address")
+    if runs is None and not grid:
+        raise UserError("give --runs N (and/or --grid key=v1,v2,…)")
     resolved = load_scenario(scenario, set_ or ())
-    plan = plan_from_options(resolved, runs=runs, seed=seed, vary=vary or (), grid=grid or (),
-                             chunk_size=chunk_size, mode=mode, source=scenario)
-    outcome = run_sweep(plan, out, workers=workers, scheduler=scheduler, progress=progress)
+    try:
+        plan = plan_from_options(resolved, runs=runs, seed=seed, vary=vary or (),
+                                 grid=grid or (), chunk_size=chunk_size, mode=mode)
+        outcome = run_sweep(plan, out, workers=workers, scheduler=scheduler, progress=progress)
+    except SweepError as exc:
+        raise UserError(exc.worded(_OPTIONS)) from None
     reused = f", {len(outcome.reused)} chunk(s) already on disk" if outcome.reused else ""
     typer.echo(f"{resolved.name}: {outcome.n_runs} runs in {outcome.n_chunks} chunk(s) "
                f"({len(outcome.computed)} computed now{reused}); {outcome.diverged} diverged")

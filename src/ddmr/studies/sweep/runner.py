@@ -1,0 +1,177 @@
+"""Running a sweep: chunks of runs simulated by the batch kernel, here or on a Dask cluster.
+
+Runs are simulated in chunks of ``chunk_size`` consecutive run ids by ``simulate_batch``
+(``ddmr.sim.batch``): in this process, in a pool of local processes, or as Dask tasks whose
+results come back here. Whichever computes a chunk, its table is the same; the files are
+written here as chunks arrive (``ddmr.studies.sweep.store``).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ddmr.studies.sweep import store
+from ddmr.studies.sweep.errors import SweepError
+from ddmr.studies.sweep.plan import SweepPlan, validate_plan
+from ddmr.studies.sweep.summary import write_summary
+
+__all__ = ["SweepOutcome", "compute_chunk", "run_sweep"]
+
+
+def compute_chunk(plan: SweepPlan, chunk: int, *, workers: int | None = 1):
+    """Simulate chunk ``chunk`` of ``plan``; returns its rows as a ``pyarrow.Table``.
+
+    Runs in whichever process calls it (the local pool, a Dask worker). ``workers`` = 1 uses
+    the serial batch kernel, safe in any thread.
+    """
+    import pyarrow as pa
+
+    from ddmr.kernel.accumulator import METRIC_NAMES
+    from ddmr.kernel.model.dynamics import STATE_NAMES
+    from ddmr.sim.batch import simulate_batch
+    from ddmr.sim.results import TORQUE_NAMES
+
+    run_ids = list(plan.chunk_runs(chunk))
+    inputs = [plan.inputs(i) for i in run_ids]
+    variations = [{**inp, "seed": plan.seed_sequence(i)} for inp, i in zip(inputs, run_ids)]
+    result = simulate_batch(plan.scenario, variations, mode=plan.mode, workers=workers)
+    signals = STATE_NAMES + TORQUE_NAMES + tuple(result.report_names)
+    columns: dict[str, Any] = {
+        "run_id": run_ids,
+        "grid_point": [i // plan.runs_per_point for i in run_ids],
+    }
+    for key in plan.input_keys:
+        columns[key] = [inp[key] for inp in inputs]
+    columns["seed"] = [plan.seed] * len(run_ids)
+    columns["seed_spawn_key"] = [list(k) for k in result.seed_spawn_keys]
+    columns["diverged"] = result.diverged.tolist()
+    columns["samples"] = result.rows.tolist()
+    columns["bad_signal"] = [signals[b] if b >= 0 else "" for b in result.bad_signal]
+    for j, name in enumerate(METRIC_NAMES):
+        # undefined / never reached (NaN in the batch, None in compute_metrics) -> null
+        columns[name] = pa.array(result.metrics[:, j], type=pa.float64(), from_pandas=True)
+    return pa.table(columns, schema=store.table_schema(plan))
+
+
+# ---------------------------------------------------------------------------------------------
+# where chunks run: each yields (chunk, table) as chunks finish
+
+def _serial_chunk(plan: SweepPlan, chunk: int):
+    """One chunk with the serial kernel (the task of a pool process or a Dask worker)."""
+    return compute_chunk(plan, chunk, workers=1)
+
+
+def _iter_local(plan: SweepPlan, todo: Sequence[int], workers: int) -> Iterator[tuple[int, Any]]:
+    if workers == 1 or len(todo) <= 1:
+        for c in todo:
+            yield c, compute_chunk(plan, c, workers=workers)
+        return
+    ctx = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pending = {pool.submit(_serial_chunk, plan, c): c for c in todo}
+        try:
+            for fut in cf.as_completed(pending):
+                yield pending[fut], fut.result()
+        finally:
+            for fut in pending:
+                fut.cancel()
+
+
+def _iter_dask(plan: SweepPlan, todo: Sequence[int], scheduler: Any) -> Iterator[tuple[int, Any]]:
+    from dask.distributed import Client, as_completed
+
+    try:
+        client = scheduler if isinstance(scheduler, Client) else Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SweepError("scheduler", f"cannot connect to {scheduler}: {exc}") from None
+    own = client is not scheduler
+    try:
+        plan_future = client.scatter(plan, broadcast=True)
+        # ``workers`` is also a keyword of Client.submit (placement): _serial_chunk sets ours
+        futures = [client.submit(_serial_chunk, plan_future, c, pure=False,
+                                 key=f"ddmr-sweep-chunk-{c}-{os.getpid()}-{id(plan)}")
+                   for c in todo]
+        index = {f.key: c for f, c in zip(futures, todo)}
+        for fut in as_completed(futures):
+            yield index[fut.key], fut.result()
+    finally:
+        if own:
+            client.close()
+
+
+def _resolve_workers(workers: int | None) -> int:
+    """Local processes: ``workers``, or every core when None."""
+    if workers is None:
+        return max(1, os.cpu_count() or 1)
+    if workers < 1:
+        raise SweepError("workers", f"must be at least 1, got {workers}")
+    return workers
+
+
+# ---------------------------------------------------------------------------------------------
+# the sweep
+
+@dataclass
+class SweepOutcome:
+    """What ``run_sweep`` did: run counts, chunks computed now vs found on disk, paths."""
+
+    out: Path
+    n_runs: int
+    n_chunks: int
+    computed: list[int] = field(default_factory=list)
+    reused: list[int] = field(default_factory=list)
+    diverged: int = 0
+    files: list[Path] = field(default_factory=list)
+
+
+def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | None = None,
+              scheduler: Any = None, progress: bool = True, figures: bool = True,
+              on_chunk: Callable[[int], None] | None = None) -> SweepOutcome:
+    """Run (or finish) ``plan`` into directory ``out``; returns a ``SweepOutcome``.
+
+    ``workers``: local processes (default: all cores; 1 computes in this process).
+    ``scheduler``: a Dask scheduler address (``tcp://…``) or a ``dask.distributed.Client``;
+    chunks then run on the cluster and are written here as they arrive. ``on_chunk`` is called
+    with each chunk index after its file is written. ``SweepError`` (a ``ScenarioError``) on a
+    parameter it cannot use or a directory that holds another sweep.
+    """
+    from tqdm import tqdm
+
+    if out is None or not str(out).strip():
+        raise SweepError("out", "the sweep directory is required")
+    if isinstance(scheduler, str) and not scheduler.strip():
+        raise SweepError("scheduler", "empty address")
+    out = Path(out)
+    n_workers = _resolve_workers(workers)
+    validate_plan(plan)
+    store.prepare(out, plan)
+    done = store.finished_chunks(out, plan.n_chunks)
+    todo = [c for c in range(plan.n_chunks) if c not in done]
+    outcome = SweepOutcome(out=out, n_runs=plan.n_runs, n_chunks=plan.n_chunks,
+                           reused=sorted(done))
+    runs_done = sum(len(plan.chunk_runs(c)) for c in done)
+    bar = tqdm(total=plan.n_runs, initial=runs_done, unit="run", disable=not progress,
+               desc=f"sweep {plan.scenario.name}", dynamic_ncols=True)
+    try:
+        if todo:
+            source = (_iter_dask(plan, todo, scheduler) if scheduler is not None
+                      else _iter_local(plan, todo, n_workers))
+            for chunk, table in source:
+                store.write_chunk(out, chunk, table)
+                outcome.computed.append(chunk)
+                bar.update(table.num_rows)
+                if on_chunk is not None:
+                    on_chunk(chunk)
+    finally:
+        bar.close()
+    table = store.merge(out, plan)
+    outcome.diverged = int(sum(table.column("diverged").to_pylist()))
+    outcome.files = [out / "runs.parquet", out / "sweep.json"]
+    outcome.files += write_summary(out, plan, table, figures=figures)
+    return outcome

@@ -1,0 +1,165 @@
+"""A sweep's directory: its record, its chunk files and the merged table.
+
+``DIR/sweep.json`` keeps the parameters (``record``); a sweep started again in ``DIR`` must
+match them exactly (``prepare``). Each finished chunk is ``DIR/chunks/chunk-NNNNN.parquet``,
+written to a temporary file and renamed, so a chunk file that exists is complete. When every
+chunk exists they are merged, sorted by run id, into ``DIR/runs.parquet`` (``merge``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddmr.studies.sweep.errors import SweepError, SweepMismatch
+from ddmr.studies.sweep.plan import SweepPlan
+
+__all__ = ["FORMAT_VERSION", "record", "table_schema", "chunk_path", "finished_chunks",
+           "prepare", "write_chunk", "merge", "read_runs"]
+
+FORMAT_VERSION = 1
+_CHUNK_RE = re.compile(r"^chunk-(\d{5,})\.parquet$")
+# the record's keys in the order a difference is reported, with the parameter each one is
+_RECORD_PARAMS = {"scenario": "scenario", "runs_per_point": "runs", "seed": "seed",
+                  "vary": "vary", "grid": "grid", "chunk_size": "chunk_size", "mode": "mode",
+                  "format": "format", "n_runs": "n_runs"}
+
+
+def record(plan: SweepPlan) -> dict[str, Any]:
+    """The parameters ``sweep.json`` keeps; a restart must match them exactly."""
+    from ddmr.config.loader import scenario_to_toml
+
+    return {
+        "format": FORMAT_VERSION,
+        "scenario": scenario_to_toml(plan.scenario),
+        "runs_per_point": plan.runs_per_point,
+        "seed": plan.seed,
+        "vary": [[v.key, v.low, v.high] for v in plan.vary],
+        "grid": [[g.key, list(g.values)] for g in plan.grid],
+        "chunk_size": plan.chunk_size,
+        "mode": plan.mode,
+        "n_runs": plan.n_runs,
+    }
+
+
+def table_schema(plan: SweepPlan):
+    """The ``pyarrow`` schema of the sweep's tables (chunks and ``runs.parquet``)."""
+    import pyarrow as pa
+
+    from ddmr.kernel.accumulator import METRIC_NAMES
+
+    fields = [pa.field("run_id", pa.int64()), pa.field("grid_point", pa.int64())]
+    fields += [pa.field(g.key, pa.array(list(g.values)).type) for g in plan.grid]
+    fields += [pa.field(v.key, pa.float64()) for v in plan.vary]
+    fields += [pa.field("seed", pa.int64()), pa.field("seed_spawn_key", pa.list_(pa.int64())),
+               pa.field("diverged", pa.bool_()), pa.field("samples", pa.int64()),
+               pa.field("bad_signal", pa.string())]
+    fields += [pa.field(m, pa.float64()) for m in METRIC_NAMES]
+    return pa.schema(fields)
+
+
+def chunk_path(out: Path, chunk: int) -> Path:
+    return out / "chunks" / f"chunk-{chunk:05d}.parquet"
+
+
+def finished_chunks(out: Path, n_chunks: int | None = None) -> set[int]:
+    """The chunks below ``n_chunks`` (None: any) that have a file in ``out/chunks``."""
+    chunk_dir = out / "chunks"
+    if not chunk_dir.is_dir():
+        return set()
+    done = set()
+    for path in chunk_dir.iterdir():
+        m = _CHUNK_RE.match(path.name)
+        if m and (n_chunks is None or int(m.group(1)) < n_chunks):
+            done.add(int(m.group(1)))
+    return done
+
+
+def _check_record(out: Path, old: dict[str, Any], new: dict[str, Any]) -> None:
+    for key, param in _RECORD_PARAMS.items():
+        if old.get(key) != new.get(key):
+            raise SweepMismatch(out, param, old.get(key), new.get(key))
+    if old != new:
+        raise SweepMismatch(out, None)
+
+
+def prepare(out: Path, plan: SweepPlan) -> None:
+    """Make ``out`` ready for ``plan``: create it and record the plan, or check that its record
+    is this plan's (``SweepMismatch`` if not); remove temporary files of a killed writer."""
+    from ddmr.sim.files import atomic_write_text
+
+    try:
+        (out / "chunks").mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise SweepError("out", f"{out} exists and is not a directory") from None
+    except OSError as exc:
+        raise SweepError("out", f"cannot create directory {out}: {exc.strerror}") from None
+    new = record(plan)
+    meta = out / "sweep.json"
+    if meta.exists():
+        try:
+            old = json.loads(meta.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise SweepError(None, f"{meta}: unreadable ({exc}); remove the directory to start "
+                                   f"over") from None
+        _check_record(out, old, new)
+    else:
+        if finished_chunks(out):
+            raise SweepError(None, f"{out}/chunks holds chunk files but no sweep.json; "
+                                   f"refusing to mix")
+        atomic_write_text(meta, json.dumps(new, indent=2) + "\n")
+    # leftovers of a killed writer are never complete files
+    for path in (out / "chunks").glob(".chunk-*"):
+        path.unlink(missing_ok=True)
+
+
+def write_chunk(out: Path, chunk: int, table) -> None:
+    """Write chunk ``chunk``'s table (atomically: the file appears complete or not at all)."""
+    import pyarrow.parquet as pq
+
+    from ddmr.sim.files import atomic_path
+
+    with atomic_path(chunk_path(out, chunk)) as tmp:
+        pq.write_table(table, tmp)
+
+
+def merge(out: Path, plan: SweepPlan):
+    """Merge every chunk of ``plan`` into ``out/runs.parquet``; returns the merged table."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from ddmr.sim.files import atomic_path
+
+    schema = table_schema(plan)
+    tables = []
+    for c in range(plan.n_chunks):
+        path = chunk_path(out, c)
+        try:
+            t = pq.read_table(path)
+        except (OSError, pa.ArrowInvalid) as exc:
+            raise SweepError(None, f"{path}: unreadable ({exc}); delete it and run the sweep "
+                                   f"again") from None
+        if not t.schema.equals(schema):
+            raise SweepError(None, f"{path}: its columns do not match this sweep; delete it and "
+                                   f"rerun")
+        tables.append(t)
+    table = pa.concat_tables(tables).sort_by("run_id") if tables else schema.empty_table()
+    ids = table.column("run_id").to_numpy()
+    if ids.shape[0] != plan.n_runs or not np.array_equal(ids, np.arange(plan.n_runs)):
+        raise SweepError(None, f"{out}/chunks does not hold runs 0…{plan.n_runs - 1} exactly; "
+                               f"delete the directory and start over")
+    with atomic_path(out / "runs.parquet") as tmp:
+        pq.write_table(table, tmp)
+    return table
+
+
+def read_runs(out: str | os.PathLike):
+    """``DIR/runs.parquet`` of a finished sweep as a pandas DataFrame."""
+    import pandas as pd
+
+    return pd.read_parquet(Path(out) / "runs.parquet")

@@ -1,0 +1,134 @@
+"""A finished sweep's ``summary.md`` and figures.
+
+``summary.md``: the parameters, statistics of the main metrics, the worst runs with their inputs
+and links to the figures ``final_errors.png`` (final position errors) and
+``convergence_time.png`` (time to enter and stay within the position tolerance).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddmr.analysis.fmt import number
+from ddmr.studies.sweep.plan import SweepPlan
+
+__all__ = ["write_summary", "SUMMARY_METRICS"]
+
+SUMMARY_METRICS = ("final_position_error", "final_heading_error", "rms_position_error",
+                   "time_position_within", "peak_tau_r_after_first", "energy", "guard_count")
+_RANK_METRIC = "final_position_error"
+# (file, column, x label, title)
+_FIGURES = (("final_errors.png", "final_position_error", "final position error [m]",
+             "Distribution of final position errors"),
+            ("convergence_time.png", "time_position_within",
+             "time to enter and stay within the position tolerance [s]",
+             "Convergence-time histogram"))
+
+
+def _cell(x: Any) -> str:
+    """A table cell: floats as numbers ("—" when not finite), anything else as text."""
+    return number(x) if isinstance(x, (float, np.floating)) else str(x)
+
+
+def _header(plan: SweepPlan, n_diverged: int) -> list[str]:
+    lines = [f"# Sweep of `{plan.scenario.name}`", "",
+             f"- runs: {plan.n_runs} ({plan.n_points} grid point(s) × {plan.runs_per_point})",
+             f"- seed: {plan.seed} (run i uses `SeedSequence({plan.seed}, spawn_key=(i,))`)",
+             f"- mode: {plan.mode}; chunks: {plan.n_chunks} of {plan.chunk_size} runs"]
+    lines += [f"- vary `{v.key}` uniform in [{v.low:g}, {v.high:g})" for v in plan.vary]
+    lines += [f"- grid `{g.key}` = {', '.join(map(str, g.values))}" for g in plan.grid]
+    lines.append(f"- diverged: {n_diverged} of {plan.n_runs}")
+    return lines
+
+
+def _metric_table(df) -> list[str]:
+    lines = ["## Metrics", "", "| metric | mean | median | 95th pct | max | defined |",
+             "|---|---|---|---|---|---|"]
+    for m in SUMMARY_METRICS:
+        col = df[m].to_numpy(dtype=float)
+        ok = col[np.isfinite(col)]
+        if ok.size:
+            lines.append(f"| {m} | {_cell(ok.mean())} | {_cell(np.median(ok))} | "
+                         f"{_cell(np.percentile(ok, 95))} | {_cell(ok.max())} | {ok.size} |")
+        else:
+            lines.append(f"| {m} | — | — | — | — | 0 |")
+    return lines
+
+
+def _worst_runs(df, inputs: list[str], worst: int) -> list[str]:
+    key = _RANK_METRIC
+    ranked = df.assign(_k=df[key].fillna(np.inf)).sort_values(["_k", "run_id"],
+                                                               ascending=[False, True])
+    ranked = ranked[ranked["diverged"] | np.isfinite(ranked[key])].head(worst)
+    lines = [f"## Worst runs (by {key}; diverged runs first)", ""]
+    if not len(ranked):
+        return lines + ["No run has a position error (open-loop scenario)."]
+    cols = ["run_id", *inputs, "diverged", key, "rms_position_error", "time_position_within"]
+    lines.append("| " + " | ".join(cols) + " |")
+    lines.append("|" + "---|" * len(cols))
+    for _, row in ranked.iterrows():
+        lines.append("| " + " | ".join(_cell(row[c]) for c in cols) + " |")
+    return lines
+
+
+def write_summary(out: Path, plan: SweepPlan, table, *, figures: bool = True,
+                  worst: int = 10) -> list[Path]:
+    """Write ``summary.md`` (statistics, worst runs with their inputs) and, with ``figures``,
+    ``final_errors.png`` and ``convergence_time.png``; returns the paths written."""
+    from ddmr.sim.files import atomic_write_text
+
+    df = table.to_pandas()
+    lines = _header(plan, int(df["diverged"].sum()))
+    lines += ["", *_metric_table(df), "", *_worst_runs(df, plan.input_keys, worst)]
+    written: list[Path] = []
+    if figures:
+        lines += ["", "## Figures", ""]
+        for spec in _FIGURES:
+            path, line = _histogram(out, df, *spec)
+            lines.append(line)
+            if path is not None:
+                written.append(path)
+    path = out / "summary.md"
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    return [path, *written]
+
+
+def _histogram(out: Path, df, name: str, col: str, xlabel: str,
+               title: str) -> tuple[Path | None, str]:
+    """Figure ``out/name``: a histogram of ``df[col]``'s finite values; returns its path (None
+    when there is nothing to draw) and its line in summary.md."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ddmr.sim.files import atomic_path
+
+    values = df[col].to_numpy(dtype=float)
+    ok = values[np.isfinite(values)]
+    if not ok.size:
+        return None, f"- {title}: no finite values (figure skipped)"
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
+    try:
+        positive = ok[ok > 0]
+        if col == "final_position_error" and positive.size == ok.size and \
+                ok.max() / max(ok.min(), 1e-300) > 100:
+            bins = np.geomspace(ok.min(), ok.max(), 40)
+            ax.set_xscale("log")
+        else:
+            bins = 40
+        ax.hist(ok, bins=bins, color="tab:blue", edgecolor="white")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("runs")
+        never = values.size - ok.size
+        ax.set_title(title + (f" ({never} runs never/undefined)" if never else ""))
+        fig.tight_layout()
+        path = out / name
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png")
+    finally:
+        plt.close(fig)
+    return path, f"- ![{title}]({name})"
