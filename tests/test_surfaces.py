@@ -31,6 +31,18 @@ def gd_mvec(x, sp, floor, vm=mvec.PACKED):
     return gft_and_derivative_pair_mvec(vm, x, -x, sp, floor, guard_power(sp[5], floor))[0]
 
 
+def test_table_53_gains_are_the_schema_defaults():
+    """ε = 1 as Table 5.3 gives it (not eq 2.35's formula), and every surface's defaults."""
+    from ddmr.config.registry import controller_config
+
+    ctrl = controller_config("thesis")
+    names = ("alpha", "beta", "eta1", "eta2", "epsilon", "delta")
+    for table, gains in ((ctrl.outer.rotational, ROT), (ctrl.outer.translational, TRANS),
+                         (ctrl.inner.surface, INNER)):
+        assert tuple(getattr(table, n) for n in names) == gains
+    assert ctrl.inner.surface.epsilon == 1.0
+
+
 @pytest.mark.parametrize("which", sorted(TABLE_53))
 def test_gft_matches_straight_transcription_of_eq_2_34(which):
     sp = TABLE_53[which]
