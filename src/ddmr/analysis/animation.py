@@ -12,13 +12,17 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Polygon
+from matplotlib.text import Text
+from PIL import Image
 
 from ddmr.sim.results import SimResult
 
@@ -64,6 +68,108 @@ def _decimate(n: int) -> int:
     return max(1, n // _TRAIL_POINTS)
 
 
+@dataclass
+class _Scene:
+    """The figure of an animation and its moving artists."""
+
+    fig: Figure
+    ax: Axes
+    body: Polygon
+    wheel_r: Polygon
+    wheel_l: Polygon
+    heading: Line2D
+    trail: Line2D
+    clock: Text
+    ref_point: Line2D | None
+
+    @property
+    def moving(self) -> list:
+        artists = [self.trail, self.body, self.wheel_r, self.wheel_l, self.heading, self.clock]
+        return artists + ([self.ref_point] if self.ref_point is not None else [])
+
+
+def _limits(values: list[np.ndarray], reach: float) -> tuple[float, float]:
+    return (min(float(np.nanmin(v)) for v in values) - reach,
+            max(float(np.nanmax(v)) for v in values) + reach)
+
+
+def _scene(result: SimResult, dpi: int) -> _Scene:
+    """The static figure (axes, reference path, legend) and the artists each frame moves."""
+    x, y = result.signal("x"), result.signal("y")
+    p = result.scenario.robot
+    has_ref = result.has("x_d") and result.has("y_d")
+    xs, ys = [x], [y]
+    if has_ref:
+        xs.append(result.signal("x_d"))
+        ys.append(result.signal("y_d"))
+    reach = 0.6 * p.D + abs(p.a) + 0.2
+    fig = Figure(figsize=(5.0, 5.0), dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.set_xlim(*_limits(xs, reach))
+    ax.set_ylim(*_limits(ys, reach))
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.35)
+    ax.set_title(result.scenario.name or "run")
+    ref_point = None
+    if has_ref:
+        d = _decimate(xs[1].size)
+        ax.plot(xs[1][::d], ys[1][::d], "k--", lw=1.0, label="reference")
+        (ref_point,) = ax.plot([], [], "s", color="k", mfc="none", ms=6, label="reference point")
+    (trail_line,) = ax.plot([], [], color="C0", lw=1.3, label="trail")
+    body = Polygon(np.zeros((4, 2)), closed=True, fc="C0", ec="k", alpha=0.35)
+    wheel_r = Polygon(np.zeros((4, 2)), closed=True, fc="0.2", ec="k")
+    wheel_l = Polygon(np.zeros((4, 2)), closed=True, fc="0.2", ec="k")
+    for patch in (body, wheel_r, wheel_l):
+        ax.add_patch(patch)
+    (heading,) = ax.plot([], [], color="C3", lw=2.0, label="heading")
+    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9)
+    ax.legend(loc="lower right", fontsize=7, framealpha=0.8)
+    return _Scene(fig, ax, body, wheel_r, wheel_l, heading, trail_line, clock, ref_point)
+
+
+def _frames(result: SimResult, scene: _Scene, idx: np.ndarray, trail: bool) -> list:
+    """One palette image per index in ``idx``. Static parts are drawn once; each frame restores
+    them and draws only the moving artists (blitting, ~50× faster than full redraws)."""
+    x, y, th = result.signal("x"), result.signal("y"), result.signal("theta")
+    p = result.scenario.robot
+    has_ref = scene.ref_point is not None
+    xd, yd = (result.signal("x_d"), result.signal("y_d")) if has_ref else (None, None)
+    d_trail = _decimate(x.size)
+    for artist in scene.moving:
+        artist.set_animated(True)
+    canvas = scene.fig.canvas
+    canvas.draw()
+    scene.fig.set_layout_engine("none")  # freeze the layout found by the first draw
+    background = canvas.copy_from_bbox(scene.fig.bbox)
+    nose = 0.6 * p.D + max(p.a, 0.0) + 0.15
+    frames = []
+    for k in (int(i) for i in idx):
+        b, wr, wl = robot_outline(x[k], y[k], th[k], p.D, p.r, p.a)
+        scene.body.set_xy(b)
+        scene.wheel_r.set_xy(wr)
+        scene.wheel_l.set_xy(wl)
+        scene.heading.set_data([x[k], x[k] + nose * math.cos(th[k])],
+                               [y[k], y[k] + nose * math.sin(th[k])])
+        if trail:
+            scene.trail.set_data(np.append(x[:k + 1:d_trail], x[k]),
+                                 np.append(y[:k + 1:d_trail], y[k]))
+        if has_ref:
+            scene.ref_point.set_data([xd[k]], [yd[k]])
+        scene.clock.set_text(f"t = {result.t[k]:.2f} s")
+        canvas.restore_region(background)
+        for artist in scene.moving:
+            scene.ax.draw_artist(artist)
+        rgba = np.asarray(canvas.buffer_rgba())
+        frame = Image.fromarray(np.ascontiguousarray(rgba[..., :3]), "RGB")
+        # fast octree palette per frame (Pillow's default median cut is ~8× slower)
+        frames.append(frame.quantize(colors=255, method=Image.Quantize.FASTOCTREE,
+                                     dither=Image.Dither.NONE))
+    return frames
+
+
 def write_gif(result: SimResult, path: str | os.PathLike, *, fps: float = 20.0,
               speed: float = 1.0, trail: bool = True, max_frames: int = 201,
               dpi: int = 80) -> Path:
@@ -76,79 +182,7 @@ def write_gif(result: SimResult, path: str | os.PathLike, *, fps: float = 20.0,
     """
     path = Path(path)
     idx = frame_indices(result, fps=fps, speed=speed, max_frames=max_frames)
-    x, y, th = result.signal("x"), result.signal("y"), result.signal("theta")
-    p = result.scenario.robot
-    D, r, a = p.D, p.r, p.a
-    has_ref = result.has("x_d") and result.has("y_d")
-    xs, ys = [x], [y]
-    if has_ref:
-        xd, yd = result.signal("x_d"), result.signal("y_d")
-        xs.append(xd)
-        ys.append(yd)
-    reach = 0.6 * D + abs(a) + 0.2
-    lo_x = min(float(np.nanmin(v)) for v in xs) - reach
-    hi_x = max(float(np.nanmax(v)) for v in xs) + reach
-    lo_y = min(float(np.nanmin(v)) for v in ys) - reach
-    hi_y = max(float(np.nanmax(v)) for v in ys) + reach
-
-    fig = Figure(figsize=(5.0, 5.0), dpi=dpi, layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    ax.set_xlim(lo_x, hi_x)
-    ax.set_ylim(lo_y, hi_y)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.grid(True, alpha=0.35)
-    ax.set_title(result.scenario.name or "run")
-    if has_ref:
-        d = _decimate(xd.size)
-        ax.plot(xd[::d], yd[::d], "k--", lw=1.0, label="reference")
-        (ref_pt,) = ax.plot([], [], "s", color="k", mfc="none", ms=6, label="reference point")
-    (trail_line,) = ax.plot([], [], color="C0", lw=1.3, label="trail")
-    body = Polygon(np.zeros((4, 2)), closed=True, fc="C0", ec="k", alpha=0.35)
-    wheel_r = Polygon(np.zeros((4, 2)), closed=True, fc="0.2", ec="k")
-    wheel_l = Polygon(np.zeros((4, 2)), closed=True, fc="0.2", ec="k")
-    for patch in (body, wheel_r, wheel_l):
-        ax.add_patch(patch)
-    (heading,) = ax.plot([], [], color="C3", lw=2.0, label="heading")
-    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9)
-    ax.legend(loc="lower right", fontsize=7, framealpha=0.8)
-    d_trail = _decimate(x.size)
-
-    # Static parts are drawn once; each frame restores them and draws only the moving artists
-    # (blitting), which is ~50× faster than redrawing the whole figure per frame.
-    moving = [trail_line, body, wheel_r, wheel_l, heading, clock] + ([ref_pt] if has_ref else [])
-    for artist in moving:
-        artist.set_animated(True)
-    canvas = fig.canvas
-    canvas.draw()
-    fig.set_layout_engine("none")  # freeze the layout found by the first draw
-    background = canvas.copy_from_bbox(fig.bbox)
-    frames = []
-    for k in idx:
-        k = int(k)
-        b, wr, wl = robot_outline(x[k], y[k], th[k], D, r, a)
-        body.set_xy(b)
-        wheel_r.set_xy(wr)
-        wheel_l.set_xy(wl)
-        nose = 0.6 * D + max(a, 0.0) + 0.15
-        heading.set_data([x[k], x[k] + nose * math.cos(th[k])],
-                         [y[k], y[k] + nose * math.sin(th[k])])
-        if trail:
-            trail_line.set_data(np.append(x[:k + 1:d_trail], x[k]),
-                                np.append(y[:k + 1:d_trail], y[k]))
-        if has_ref:
-            ref_pt.set_data([xd[k]], [yd[k]])
-        clock.set_text(f"t = {result.t[k]:.2f} s")
-        canvas.restore_region(background)
-        for artist in moving:
-            ax.draw_artist(artist)
-        rgba = np.asarray(canvas.buffer_rgba())
-        frame = Image.fromarray(np.ascontiguousarray(rgba[..., :3]), "RGB")
-        # fast octree palette per frame (Pillow's default median cut is ~8× slower)
-        frames.append(frame.quantize(colors=255, method=Image.Quantize.FASTOCTREE,
-                                     dither=Image.Dither.NONE))
+    frames = _frames(result, _scene(result, dpi), idx, trail)
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.gif")
     try:
         frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],

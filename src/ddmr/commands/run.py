@@ -21,10 +21,9 @@ import typer
 
 from ddmr.errors import EXIT_DIVERGED, UserError, exit_on_user_error
 from ddmr.paths import safe_name
-from ddmr.config import builtin_description, builtin_names, load_scenario, scenario_to_toml
 
 __all__ = ["register", "run_command", "show_command", "scenarios_command", "output_dir_for",
-           "write_run"]
+           "write_run", "compile_notice"]
 
 DEFAULT_SCENARIO = "thesis-circle"
 
@@ -40,6 +39,13 @@ def output_dir_for(name: str) -> Path:
     return Path("runs") / safe_name(name)
 
 
+def compile_notice(what: str, seconds: float | None) -> None:
+    """One line on stderr before a first run compiles (``seconds`` None: nothing to say)."""
+    if seconds is not None:
+        typer.echo(f"compiling the simulation loop for {what} (first use on this machine, "
+                   f"about {seconds:.0f} s; later runs start at once)", err=True)
+
+
 def _prepare_dir(out: Path) -> Path:
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -53,14 +59,8 @@ def _prepare_dir(out: Path) -> Path:
 def write_run(result, out: Path, *, figures: bool = True, animate: bool = False) -> list[Path]:
     """Write result.h5, summary.json, the figures (and robot.gif) for ``result`` into ``out``;
     return the paths written."""
-    import matplotlib
-
-    matplotlib.use("Agg")  # files only; never open a window
-    import matplotlib.pyplot as plt
-
-    from ddmr.sim import files as io
     from ddmr.analysis.metrics import compute_metrics
-    from ddmr.analysis.plots import run_figures
+    from ddmr.sim import files as io
 
     prov = io.provenance(result)
     written = [out / "result.h5", out / "summary.json"]
@@ -68,16 +68,14 @@ def write_run(result, out: Path, *, figures: bool = True, animate: bool = False)
         # traces first: they are the data, everything else is derived from them
         io.write_result_h5(written[0], result, prov)
         io.write_summary(written[1], io.summary(result, compute_metrics(result), prov))
-        figs = run_figures(result) if figures else {}
-        try:
-            for stem, fig in figs.items():
+        if figures:  # figures on their own Agg canvases: no backend, no pyplot
+            from ddmr.analysis.plots import run_figures
+
+            for stem, fig in run_figures(result).items():
                 path = out / f"{stem}.png"
                 with io.atomic_path(path) as tmp:
                     fig.savefig(tmp, format="png")
                 written.append(path)
-        finally:
-            for fig in figs.values():
-                plt.close(fig)
         if animate:
             from ddmr.analysis.animation import write_gif
 
@@ -109,11 +107,15 @@ def run_command(
     animate: Annotated[bool, typer.Option(help="Also write robot.gif.")] = False,
 ) -> None:
     """Simulate SCENARIO and write traces (result.h5), summary.json and figures."""
-    from ddmr.sim import simulate
+    from ddmr.config import load_scenario
+    from ddmr.sim.inputs import build_inputs
+    from ddmr.sim.simulate import simulate_inputs
 
     resolved = load_scenario(scenario, set_ or ())
     out_dir = _prepare_dir(out if out is not None else output_dir_for(resolved.name))
-    result = simulate(resolved)
+    inputs = build_inputs(resolved)
+    compile_notice(inputs.controller_name, inputs.compile_estimate())
+    result = simulate_inputs(inputs, resolved)
     written = write_run(result, out_dir, figures=figures, animate=animate)
     n = len(result.t)
     if result.divergence is not None:
@@ -131,11 +133,15 @@ def show_command(
     set_: SetOpt = None,
 ) -> None:
     """Print SCENARIO fully resolved as TOML (which `ddmr run -` accepts)."""
+    from ddmr.config import load_scenario, scenario_to_toml
+
     typer.echo(scenario_to_toml(load_scenario(scenario, set_ or ())), nl=False)
 
 
 def scenarios_command() -> None:
     """List the built-in scenarios."""
+    from ddmr.config import builtin_description, builtin_names
+
     names = builtin_names()
     width = max(map(len, names))
     for name in names:

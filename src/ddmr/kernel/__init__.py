@@ -4,7 +4,3 @@ Everything numba compiles lives here, and only here, so that numba's on-disk cac
 on this package's sources alone (``ddmr.kernel.cache``). Nothing in this package imports from the
 rest of ddmr except ``ddmr.errors``.
 """
-
-from ddmr.kernel import cache as _cache
-
-_cache.configure()  # before any compiled function of this package is defined

@@ -30,7 +30,13 @@ from types import ModuleType
 from ddmr.kernel import cache
 from ddmr.kernel.laws.declaration import InnerLaw, Law, OuterLaw
 
-__all__ = ["FAST_LANES", "composition", "law_digest", "composed_laws", "is_compiled"]
+__all__ = ["FAST_LANES", "composition", "law_digest", "composed_laws", "needs_compiling",
+           "COLD_KERNEL_S", "NEW_COMPOSITION_S"]
+
+# measured on the development machine (2 cores): a first run with an empty cache, and a new pair
+# of laws once the shared building blocks are cached (docs/performance.md)
+COLD_KERNEL_S = 15.0
+NEW_COMPOSITION_S = 5.0
 
 FAST_LANES = 64  # runs per lane group in fast mode (a multiple of mvec.WIDTH)
 _GENERATOR_VERSION = "1"
@@ -105,20 +111,28 @@ def _write_once(path: Path, text: str) -> None:
             os.unlink(tmp)
 
 
+def _key(outer: OuterLaw, inner: InnerLaw, open_loop: bool, lanes: int) -> tuple:
+    return (outer.name, law_digest(outer), inner.name, law_digest(inner), open_loop, lanes)
+
+
+def _name_and_path(key: tuple, open_loop: bool) -> tuple[str, Path]:
+    digest = hashlib.sha256(repr((_GENERATOR_VERSION, cache.kernel_digest(), key))
+                            .encode()).hexdigest()[:12]
+    kind = "open_loop" if open_loop else f"{_slug(key[0])}__{_slug(key[2])}"
+    name = f"ddmr_loop_{kind}_l{key[5]}_{digest}"
+    return name, cache.cache_root() / "compositions" / f"{name}.py"
+
+
 def composition(outer: OuterLaw, inner: InnerLaw, *, open_loop: bool = False,
                 lanes: int = 1) -> ModuleType:
     """The loop module of this composition, generated and imported on first use."""
-    key = (outer.name, law_digest(outer), inner.name, law_digest(inner), open_loop, lanes)
+    key = _key(outer, inner, open_loop, lanes)
     with _lock:
         module = _modules.get(key)
         if module is not None:
             return module
-        digest = hashlib.sha256(repr((_GENERATOR_VERSION, cache.kernel_digest(), key))
-                                .encode()).hexdigest()[:12]
-        kind = "open_loop" if open_loop else f"{_slug(outer.name)}__{_slug(inner.name)}"
-        name = f"ddmr_loop_{kind}_l{lanes}_{digest}"
+        name, path = _name_and_path(key, open_loop)
         _laws[name] = (outer, inner)
-        path = cache.cache_root() / "compositions" / f"{name}.py"
         _write_once(path, _source(name, open_loop, lanes))
         spec = importlib.util.spec_from_file_location(name, path)
         if spec is None or spec.loader is None:  # pragma: no cover - a file we just wrote
@@ -130,14 +144,16 @@ def composition(outer: OuterLaw, inner: InnerLaw, *, open_loop: bool = False,
         return module
 
 
-def is_compiled(module: ModuleType, function: str) -> bool:
-    """Whether ``function`` of a composition already has compiled code in this process or in
-    numba's on-disk cache (so a caller can tell the user that a first call compiles)."""
-    dispatcher = getattr(module, function)
-    if dispatcher.signatures:
-        return True
-    impl = getattr(dispatcher, "_cache", None)
-    index = getattr(getattr(impl, "_cache_path", None), "__str__", None)
-    if index is None:
-        return False
-    return any(Path(impl._cache_path).glob(f"*{function}*.nbi"))
+def needs_compiling(outer: OuterLaw, inner: InnerLaw, *, open_loop: bool = False,
+                    lanes: int = 1) -> float | None:
+    """About how many seconds the first call of this composition will spend compiling here
+    (``COLD_KERNEL_S`` on an empty cache, ``NEW_COMPOSITION_S`` for a new pair of laws), or
+    None when it was compiled before (its generated module exists)."""
+    key = _key(outer, inner, open_loop, lanes)
+    if key in _modules:
+        return None
+    _, path = _name_and_path(key, open_loop)
+    if path.exists():
+        return None
+    cold = not any(path.parent.glob("ddmr_loop_*.py")) if path.parent.exists() else True
+    return COLD_KERNEL_S if cold else NEW_COMPOSITION_S

@@ -11,7 +11,11 @@ runtime, which stops the vectoriser). Plug-in laws should use it for their step 
 
 from __future__ import annotations
 
-from numba import njit
+from ddmr.kernel import cache
+
+cache.configure()  # before any compiled function is defined: every compiled module imports this
+
+from numba import njit  # noqa: E402
 
 __all__ = ["kernel_function"]
 

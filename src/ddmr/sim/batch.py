@@ -192,6 +192,81 @@ def _run_call(call: _Call, inputs: list[RunInputs], mcfg: np.ndarray, decim: int
     return out, recording, tuple(name for name, _ in loop.CHANNELS)
 
 
+def _check_options(mode: str, traces: int | None) -> None:
+    if mode not in MODES:
+        raise ScenarioError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    if traces is not None and (isinstance(traces, bool)
+                               or not isinstance(traces, (int, np.integer)) or traces < 1):
+        raise ScenarioError(f"traces must be None or a decimation >= 1, got {traces!r}")
+    if mode == "fast" and not fast_mode_available()[0]:
+        warnings.warn(f"fast mode unavailable: {fast_mode_available()[1]}; using the exact loop",
+                      RuntimeWarning, stacklevel=3)
+
+
+@dataclass
+class _Outputs:
+    """What ``simulate_batch`` collects over its blocks."""
+
+    metrics: np.ndarray
+    rows: np.ndarray
+    bad: np.ndarray
+    final: np.ndarray
+    scenarios: list = field(default_factory=list)
+    spawn_keys: list = field(default_factory=list)
+    trace_parts: list = field(default_factory=list)
+    report_names: tuple[str, ...] = ()
+    lane_runs: int = 0
+
+    @classmethod
+    def empty(cls, n: int) -> _Outputs:
+        return cls(metrics=np.full((n, len(METRIC_NAMES)), np.nan),
+                   rows=np.zeros(n, dtype=np.int64), bad=np.full(n, -1, dtype=np.int64),
+                   final=np.full((n, N_STATE), np.nan))
+
+
+def _block_inputs(scenario, base, chunk, keep_scenarios, acc: _Outputs) -> list[RunInputs]:
+    inputs = []
+    for variation in chunk:
+        overrides, seed = split_seed(variation)
+        sc = scenario_for(scenario, overrides, base)
+        if keep_scenarios:
+            acc.scenarios.append(sc)
+        acc.spawn_keys.append(tuple(seed.spawn_key) if isinstance(seed, np.random.SeedSequence)
+                              else ())
+        inputs.append(build_inputs(sc, seed))
+    return inputs
+
+
+def _run_block(inputs, start, mode, mcfg, decim, n_threads, acc: _Outputs) -> None:
+    n_rows = max(k.n_steps for k in inputs) // decim + 1 if decim else 0
+    for call in _plan_calls(inputs, mode):
+        out, recording, names = _run_call(call, inputs, mcfg, decim, n_rows, n_threads)
+        idx = start + np.asarray(call.members)
+        m = len(call.members)
+        acc.rows[idx], acc.bad[idx], acc.final[idx], acc.metrics[idx] = (
+            out[0][:m], out[1][:m], out[3][:m], out[4][:m])
+        acc.lane_runs += m if call.lanes > 1 else 0
+        if start == 0 and call.members[0] == 0:
+            acc.report_names = names
+        if decim:
+            acc.trace_parts.append((idx, tuple(r[:m] for r in recording[3:])))
+    _drop_undefined(acc.metrics[start:start + len(inputs)], inputs)
+
+
+def _assemble_traces(acc: _Outputs, n_total: int) -> dict[str, np.ndarray]:
+    width = max(p[1][0].shape[1] for p in acc.trace_parts)
+    n_ch = max(p[1][3].shape[2] for p in acc.trace_parts)
+    traces = {"states": np.full((n_total, width, N_STATE), np.nan),
+              "tau": np.full((n_total, width, 2), np.nan),
+              "tau_ext": np.full((n_total, width, 2), np.nan),
+              "reports": np.full((n_total, width, n_ch), np.nan)}
+    for idx, parts in acc.trace_parts:
+        for name, part in zip(TRACE_SIGNALS, parts):
+            traces[name][idx, :part.shape[1], :part.shape[2]] = part
+    traces["reports"] = traces["reports"][:, :, :len(acc.report_names)]
+    return traces
+
+
 def simulate_batch(scenario: Scenario, variations: Sequence[Mapping[str, Any]] | int, *,
                    mode: str = "exact", traces: int | None = None, workers: int | None = None,
                    metrics_cfg: np.ndarray | None = None, block: int | None = None,
@@ -206,73 +281,29 @@ def simulate_batch(scenario: Scenario, variations: Sequence[Mapping[str, Any]] |
     ``ddmr.kernel.accumulator.metrics_config`` (default thresholds). ``block``: runs prepared
     per kernel call (bounds memory; default 128 in exact mode, 256 in fast mode).
     """
-    if mode not in MODES:
-        raise ScenarioError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
-    if traces is not None and (isinstance(traces, bool)
-                               or not isinstance(traces, (int, np.integer)) or traces < 1):
-        raise ScenarioError(f"traces must be None or a decimation >= 1, got {traces!r}")
+    _check_options(mode, traces)
     if isinstance(variations, (int, np.integer)) and not isinstance(variations, bool):
         variations = [{}] * int(variations)
     variations = list(variations)
     n_threads = resolve_threads(workers)
     mcfg = metrics_config() if metrics_cfg is None else np.asarray(metrics_cfg, dtype=np.float64)
-    if mode == "fast" and not fast_mode_available()[0]:
-        warnings.warn(f"fast mode unavailable: {fast_mode_available()[1]}; using the exact loop",
-                      RuntimeWarning, stacklevel=2)
     base = scenario.model_dump(mode="python")
     n_total = len(variations)
     block = max(1, int(_DEFAULT_BLOCK[mode] if block is None else block))
     decim = int(traces) if traces is not None else 0
-    metrics = np.full((n_total, len(METRIC_NAMES)), np.nan)
-    rows = np.zeros(n_total, dtype=np.int64)
-    bad = np.full(n_total, -1, dtype=np.int64)
-    final = np.full((n_total, N_STATE), np.nan)
-    scenarios: list[Scenario] = []
-    spawn_keys: list[tuple[int, ...]] = []
-    trace_parts: list[tuple[np.ndarray, tuple]] = []
-    report_names: tuple[str, ...] = ()
+    acc = _Outputs.empty(n_total)
     first_T = scenario.sim.control_period
-    lane_runs = 0
     for start in range(0, n_total, block):
-        inputs = []
-        for variation in variations[start:start + block]:
-            overrides, seed = split_seed(variation)
-            sc = scenario_for(scenario, overrides, base)
-            if keep_scenarios:
-                scenarios.append(sc)
-            spawn_keys.append(tuple(seed.spawn_key) if isinstance(seed, np.random.SeedSequence)
-                              else ())
-            inputs.append(build_inputs(sc, seed))
-        if start == 0 and inputs:
+        inputs = _block_inputs(scenario, base, variations[start:start + block], keep_scenarios,
+                               acc)
+        if start == 0:
             first_T = inputs[0].T
-        n_rows = max(k.n_steps for k in inputs) // decim + 1 if decim else 0
-        for call in _plan_calls(inputs, mode):
-            out, recording, names = _run_call(call, inputs, mcfg, decim, n_rows, n_threads)
-            idx = start + np.asarray(call.members)
-            m = len(call.members)
-            rows[idx], bad[idx], final[idx], metrics[idx] = (out[0][:m], out[1][:m], out[3][:m],
-                                                             out[4][:m])
-            lane_runs += m if call.lanes > 1 else 0
-            if start == 0 and call.members[0] == 0:
-                report_names = names
-            if decim:
-                trace_parts.append((idx, tuple(r[:m] for r in recording[3:])))
-        _drop_undefined(metrics[start:start + len(inputs)], inputs)
-    trace_dict = None
-    t = None
-    if decim and n_total:
-        width = max(p[1][0].shape[1] for p in trace_parts)
-        n_ch = max(p[1][3].shape[2] for p in trace_parts)
-        trace_dict = {"states": np.full((n_total, width, N_STATE), np.nan),
-                      "tau": np.full((n_total, width, 2), np.nan),
-                      "tau_ext": np.full((n_total, width, 2), np.nan),
-                      "reports": np.full((n_total, width, n_ch), np.nan)}
-        for idx, parts in trace_parts:
-            for name, part in zip(TRACE_SIGNALS, parts):
-                trace_dict[name][idx, :part.shape[1], :part.shape[2]] = part
-        trace_dict["reports"] = trace_dict["reports"][:, :, :len(report_names)]
-        t = np.arange(width) * decim * float(first_T)
-    return BatchResult(scenarios=scenarios, metric_names=METRIC_NAMES, metrics=metrics,
-                       rows=rows, bad_signal=bad, seed_spawn_keys=spawn_keys, mode=mode,
-                       decimation=traces, t=t, traces=trace_dict, report_names=report_names,
-                       final=final, lane_runs=lane_runs)
+        _run_block(inputs, start, mode, mcfg, decim, n_threads, acc)
+    trace_dict = _assemble_traces(acc, n_total) if decim and n_total else None
+    t = (np.arange(trace_dict["states"].shape[1]) * decim * float(first_T)
+         if trace_dict is not None else None)
+    return BatchResult(scenarios=acc.scenarios, metric_names=METRIC_NAMES, metrics=acc.metrics,
+                       rows=acc.rows, bad_signal=acc.bad, seed_spawn_keys=acc.spawn_keys,
+                       mode=mode, decimation=traces, t=t, traces=trace_dict,
+                       report_names=acc.report_names, final=acc.final,
+                       lane_runs=acc.lane_runs)

@@ -61,6 +61,16 @@ class RunInputs:
         return assemble.composition(self.outer, self.inner, open_loop=self.open_loop,
                                     lanes=lanes)
 
+    def compile_estimate(self, lanes: int = 1) -> float | None:
+        """About how long a first call of this run's loop compiles [s], None when compiled."""
+        return assemble.needs_compiling(self.outer, self.inner, open_loop=self.open_loop,
+                                        lanes=lanes)
+
+    @property
+    def controller_name(self) -> str:
+        """``OUTER+INNER`` (or ``open-loop``) for messages."""
+        return "open-loop" if self.open_loop else f"{self.outer.name}+{self.inner.name}"
+
     @cached_property
     def composition_key(self) -> tuple:
         return (id(self.outer), id(self.inner), self.open_loop)

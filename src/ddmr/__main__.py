@@ -1,0 +1,5 @@
+"""``python -m ddmr``: the command line (``ddmr.cli``)."""
+
+from ddmr.cli import main
+
+main()
