@@ -18,7 +18,8 @@ from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator
 
 from ddmr.kernel.laws.declaration import Gain, Law
 
-__all__ = ["LawConfig", "law_model", "kernel_gains", "gain_values"]
+__all__ = ["LawConfig", "law_model", "kernel_gains", "gain_values", "gains_table",
+           "write_gains_tables"]
 
 
 class LawConfig(BaseModel):
@@ -131,3 +132,29 @@ def kernel_gains(law: Law, config: Any) -> np.ndarray:
     """The gains as the kernel's float vector, in declaration order."""
     return np.array([g.kernel_value(_lookup(config, g.name)) for g in law.gains],
                     dtype=np.float64)
+
+
+def gains_table(law: Law) -> str:
+    """The Markdown table of ``law``'s gains (name, unit, default, valid range, tuning range,
+    meaning), as docs/controllers.md shows it (``tests/test_docs.py`` keeps the docs in step)."""
+    lines = ["| gain | unit | default | valid | search (scale) | meaning |",
+             "|---|---|---|---|---|---|"]
+    for g in law.gains:
+        search = "" if g.search is None else f"{g.search[0]:g} … {g.search[1]:g} ({g.scale})"
+        default = repr(g.default) if isinstance(g.default, str) else f"{g.default:g}"
+        cells = (f"`{g.name}`", g.unit or "—", default, g.bounds_text(), search or "—", g.doc)
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines)
+
+
+def write_gains_tables(text: str, laws: dict[str, Law]) -> str:
+    """``text`` with every block between ``<!-- gains: KIND/NAME -->`` and
+    ``<!-- /gains -->`` replaced by the current table of that law."""
+    import re
+
+    def table(match: re.Match) -> str:
+        law = laws[match.group(1)]
+        return f"{match.group(0).split(chr(10))[0]}\n{gains_table(law)}\n<!-- /gains -->"
+
+    return re.sub(r"<!-- gains: ([a-z]+/[A-Za-z0-9_.-]+) -->\n.*?<!-- /gains -->", table, text,
+                  flags=re.S)

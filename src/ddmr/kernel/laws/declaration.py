@@ -90,9 +90,9 @@ class Gain:
     def bounds_text(self) -> str:
         """The valid range as text, e.g. ``(0, inf)`` or ``[0, 1)``."""
         if self.choices:
-            return " | ".join(self.choices)
-        left = "(" if self.low_open else "["
-        right = ")" if self.high_open else "]"
+            return " or ".join(self.choices)
+        left = "(" if self.low_open or self.low == -math.inf else "["
+        right = ")" if self.high_open or self.high == math.inf else "]"
         text = f"{left}{_num(self.low)}, {_num(self.high)}{right}"
         if self.integer == "even":
             text += ", even integer"
