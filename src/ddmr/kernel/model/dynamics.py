@@ -1,4 +1,4 @@
-"""Lagrange dynamics of the DDMR (thesis eqs 3.50-3.53, Coriolis sign corrected per DESIGN.md).
+"""Lagrange dynamics of the DDMR (thesis eqs 3.50-3.53; Coriolis sign corrected, docs/model.md).
 
 Wheel form, η = (φ̇_r, φ̇_l):   M̄ η̇ + V̄(θ̇) η = τ,
     M̄ = [[M11, M12], [M12, M11]],  V̄ = [[0, c θ̇], [−c θ̇, 0]],  c = r² m_c a / (2D).
