@@ -20,6 +20,13 @@ class _Budget(Exception):
     """Raised inside a right-hand side when the wall-clock budget is spent."""
 
 
+_SURFACE = ("alpha", "beta", "eta1", "eta2", "epsilon", "delta")
+
+
+def _surface(table):
+    return tuple(getattr(table, name) for name in _SURFACE)
+
+
 def _params(scenario):
     p = scenario.robot
     n = scenario.controller_model
@@ -33,8 +40,8 @@ def _params(scenario):
         "r": p.r, "D": p.D, "c": p.coriolis_coefficient, "Mi11": M[0, 0] / det,
         "Mi12": -M[0, 1] / det,
         "rn": n.r, "Dn": n.D, "cn": n.coriolis_coefficient, "M11": Mn[0, 0], "M12": Mn[0, 1],
-        "rot": ctrl.outer.rotational.as_tuple(), "trans": ctrl.outer.translational.as_tuple(),
-        "surf": inner.surface.as_tuple(),
+        "rot": _surface(ctrl.outer.rotational), "trans": _surface(ctrl.outer.translational),
+        "surf": _surface(inner.surface),
         "reach": (inner.k1, inner.k2, inner.f0, inner.f1, inner.f2, float(inner.rho), inner.lam,
                   inner.rho_max, inner.sigma),
         "floor": ctrl.guard_floor, "tau_f": ctrl.derivative_filter, "limit": ctrl.torque_limit,

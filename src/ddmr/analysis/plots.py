@@ -264,19 +264,26 @@ def plot_wheel_rotations(result: SimResult) -> Figure:
 def plot_sliding(result: SimResult, *, symlog: bool = True) -> Figure:
     """Sliding variables (thesis Fig 5.22).
 
-    Panel 1: inner (s_r, s_l) [rad/s]; panel 2: outer translational s_trans [m/s]; panel 3:
-    outer rotational s_rot [rad/s]. ``symlog`` uses a symmetric-log y-axis (linear within
-    ±0.1), since the first samples are orders of magnitude above the sliding band.
+    Panel 1: the inner law's sliding pair (``result.sliding``, e.g. s_r, s_l [rad/s]); then one
+    panel for each outer sliding variable the outer law reports (s_trans, s_rot for the thesis
+    law). ``symlog`` uses a symmetric-log y-axis (linear within ±0.1), since the first samples
+    are orders of magnitude above the sliding band.
     """
-    _need(result, "s_r", "s_l", "s_outer_trans", "s_outer_rot")
-    fig, axes = _figure(3)
+    if len(result.sliding) != 2:
+        raise ValueError("plot_sliding needs a run whose inner law reports a sliding pair")
+    _need(result, *result.sliding)
+    outer = [name for name in ("s_outer_trans", "s_outer_rot") if result.has(name)]
+    fig, axes = _figure(1 + len(outer))
     t = result.t
-    axes[0].plot(t, result.signal("s_r"), label="s_r", **STYLE["right"])
-    axes[0].plot(t, result.signal("s_l"), label="s_l", **STYLE["left"])
-    axes[1].plot(t, result.signal("s_outer_trans"), label="s_trans", **STYLE["actual"])
-    axes[2].plot(t, result.signal("s_outer_rot"), label="s_rot", **STYLE["actual"])
-    for ax, ylabel in zip(axes, ("inner s [rad/s]", "outer s_trans [m/s]",
-                                 "outer s_rot [rad/s]")):
+    right, left = result.sliding
+    units = result.signal_units()
+    axes[0].plot(t, result.signal(right), label=right, **STYLE["right"])
+    axes[0].plot(t, result.signal(left), label=left, **STYLE["left"])
+    labels = [f"inner {right}, {left} [{units[right]}]"]
+    for ax, name in zip(axes[1:], outer):
+        ax.plot(t, result.signal(name), label=_SYMBOL.get(name, name), **STYLE["actual"])
+        labels.append(f"outer {_SYMBOL.get(name, name)} [{units[name]}]")
+    for ax, ylabel in zip(axes, labels):
         if symlog:
             ax.set_yscale("symlog", linthresh=0.1)
         _finish(ax, ylabel, xlabel=None)
@@ -373,7 +380,7 @@ _CLOSED_LOOP_SET = (
     ("torques", plot_torques, ()),
     ("tracking_errors", plot_tracking_errors, ()),
     ("wheel_rotations", plot_wheel_rotations, ("phi_r_d", "phi_l_d")),
-    ("sliding", plot_sliding, ("s_r", "s_l", "s_outer_trans", "s_outer_rot")),
+    ("sliding", plot_sliding, ()),
 )
 _OPEN_LOOP_SET = ("states", "velocities", "path")
 
@@ -388,6 +395,8 @@ def run_figures(result: SimResult) -> dict[str, Figure]:
     figs: dict[str, Figure] = {}
     for stem, func, needs in _CLOSED_LOOP_SET:
         if not closed and stem not in _OPEN_LOOP_SET:
+            continue
+        if stem == "sliding" and not (result.sliding and _has(result, *result.sliding)):
             continue
         if _has(result, *needs):
             figs[stem] = func(result)

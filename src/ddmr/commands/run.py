@@ -56,9 +56,10 @@ def _prepare_dir(out: Path) -> Path:
     return out
 
 
-def write_run(result, out: Path, *, figures: bool = True, animate: bool = False) -> list[Path]:
+def write_run(result, out: Path, *, figures: bool = True,
+              animate: bool = False) -> tuple[list[Path], dict]:
     """Write result.h5, summary.json, the figures (and robot.gif) for ``result`` into ``out``;
-    return the paths written."""
+    return the paths written and the metrics."""
     from ddmr.analysis.metrics import compute_metrics
     from ddmr.sim import files as io
 
@@ -67,7 +68,8 @@ def write_run(result, out: Path, *, figures: bool = True, animate: bool = False)
     try:
         # traces first: they are the data, everything else is derived from them
         io.write_result_h5(written[0], result, prov)
-        io.write_summary(written[1], io.summary(result, compute_metrics(result), prov))
+        metrics = compute_metrics(result)
+        io.write_summary(written[1], io.summary(result, metrics, prov))
         if figures:  # figures on their own Agg canvases: no backend, no pyplot
             from ddmr.analysis.plots import run_figures
 
@@ -85,15 +87,16 @@ def write_run(result, out: Path, *, figures: bool = True, animate: bool = False)
             written.append(path)
     except OSError as exc:
         raise UserError(f"cannot write into {out}: {exc.strerror or exc}") from None
-    return written
+    return written, metrics
 
 
-def _final_error(result) -> str:
+def _final_error(metrics: dict) -> str:
     """`, final position error … m` when the controller tracks a reference."""
-    if not (result.has("x_e") and result.has("y_e")):
+    err = metrics.get("final_position_error")
+    if err is None:
         return ""
-    err = math.hypot(result.signal("x_e")[-1], result.signal("y_e")[-1])
-    head = abs(result.signal("theta_e")[-1]) if result.has("theta_e") else math.nan
+    head = metrics.get("final_heading_error")
+    head = math.nan if head is None else head
     return f", final position error {err:.4g} m, heading error {head:.4g} rad"
 
 
@@ -105,6 +108,12 @@ def run_command(
     set_: SetOpt = None,
     figures: Annotated[bool, typer.Option(help="Write the PNG figures.")] = True,
     animate: Annotated[bool, typer.Option(help="Also write robot.gif.")] = False,
+    every: Annotated[int, typer.Option(
+        "--every", min=1, help="Keep every K-th control sample in the traces (the metrics use "
+                               "all of them); a long run needs K times less memory.")] = 1,
+    metrics_only: Annotated[bool, typer.Option(
+        "--metrics-only", help="Keep no traces: final state and metrics only (no figures).")
+    ] = False,
 ) -> None:
     """Simulate SCENARIO and write traces (result.h5), summary.json and figures."""
     from ddmr.config import load_scenario
@@ -115,15 +124,17 @@ def run_command(
     out_dir = _prepare_dir(out if out is not None else output_dir_for(resolved.name))
     inputs = build_inputs(resolved)
     compile_notice(inputs.controller_name, inputs.compile_estimate())
-    result = simulate_inputs(inputs, resolved)
-    written = write_run(result, out_dir, figures=figures, animate=animate)
-    n = len(result.t)
+    result = simulate_inputs(inputs, resolved, record=None if metrics_only else every)
+    written, metrics = write_run(result, out_dir, figures=figures and not metrics_only,
+                                 animate=animate and not metrics_only)
+    n = result.samples
     if result.divergence is not None:
         typer.echo(f"{result.divergence.message()}; partial results ({n} samples) in "
                    f"{out_dir}", err=True)
         raise typer.Exit(EXIT_DIVERGED)
-    typer.echo(f"{resolved.name}: simulated {result.t[-1]:.6g} s ({n} samples)"
-               f"{_final_error(result)}")
+    kept = "" if result.full else f", {len(result.t)} kept"
+    typer.echo(f"{resolved.name}: simulated {(n - 1) * inputs.T:.6g} s ({n} samples{kept})"
+               f"{_final_error(metrics)}")
     typer.echo(f"wrote {out_dir}/: " + ", ".join(p.name for p in written))
 
 

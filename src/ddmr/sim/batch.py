@@ -184,11 +184,14 @@ def _run_call(call: _Call, inputs: list[RunInputs], mcfg: np.ndarray, decim: int
                  np.full((rec_n, rows, loop.N_CH), np.nan))
     out = (np.empty(n_pad, dtype=np.int64), np.empty(n_pad, dtype=np.int64), np.empty(n_pad),
            np.empty((n_pad, N_STATE)), np.empty((n_pad, len(METRIC_NAMES))))
-    kernel = loop.run_batch_serial if n_threads == 1 else loop.run_batch_parallel
-    call_with_threads(kernel, n_threads, (
+    args = (
         stack("P"), stack("Pn"), stack("X0"), stack("outer_gains"), stack("inner_gains"),
         stack("cascade"), first.shared(), ext, stack("ext_cfg"), schedule, n_sched, recording,
-        out))
+        out)
+    if n_threads == 1:  # the serial kernel: numba's threads are never started (fork-safe)
+        loop.run_batch_serial(*args)
+    else:
+        call_with_threads(loop.run_batch_parallel, n_threads, args)
     return out, recording, tuple(name for name, _ in loop.CHANNELS)
 
 

@@ -2,8 +2,11 @@
 
 ``result.h5`` layout: one dataset per trace under ``/traces`` (name as in
 ``SimResult.signal_units()``, attribute ``unit``); the root group's attributes hold the
-provenance (resolved scenario TOML, versions, git commit, seed, UTC timestamp) and the run's
-status (``"ok"`` or ``"diverged"``, plus ``divergence_signal``/``_time``/``_value``).
+provenance (resolved scenario TOML, versions, git commit, seed, UTC timestamp), the run's
+status (``"ok"`` or ``"diverged"``, plus ``divergence_signal``/``_time``/``_value``) and what the
+traces hold (``recorded_every``: 1 every sample, k every k-th, 0 none; ``samples`` simulated;
+``final_state``; and, when not every sample is kept, ``kernel_metrics`` with their
+``kernel_thresholds``, the metrics the loop accumulated over every sample).
 """
 
 from __future__ import annotations
@@ -129,6 +132,21 @@ def _status_attrs(divergence: Divergence | None) -> dict[str, Any]:
             "divergence_time": divergence.time, "divergence_value": divergence.value}
 
 
+def _recording_attrs(result: SimResult) -> dict[str, Any]:
+    """What the traces hold: every how many samples (0: none), how many samples ran, the
+    final state, and the loop's metrics when the traces do not hold every sample."""
+    attrs: dict[str, Any] = {
+        "recorded_every": 0 if result.every is None else int(result.every),
+        "samples": int(result.samples),
+        "final_state": np.asarray(result.final, dtype=float),
+        "sliding_channels": json.dumps(list(result.sliding)),
+    }
+    if result.kernel_metrics is not None:
+        attrs["kernel_metrics"] = np.asarray(result.kernel_metrics, dtype=float)
+        attrs["kernel_thresholds"] = np.asarray(result.kernel_thresholds, dtype=float)
+    return attrs
+
+
 def write_result_h5(path: str | os.PathLike, result: SimResult,
                     prov: Mapping[str, Any] | None = None) -> None:
     """Write every trace of ``result`` with its unit, plus provenance, to ``path`` atomically."""
@@ -141,7 +159,8 @@ def write_result_h5(path: str | os.PathLike, result: SimResult,
             ds = traces.create_dataset(name, data=np.asarray(result.signal(name), dtype=float),
                                        compression="gzip", compression_opts=4, shuffle=True)
             ds.attrs["unit"] = unit
-        for key, value in {**prov, **_status_attrs(result.divergence)}.items():
+        attrs = {**prov, **_status_attrs(result.divergence), **_recording_attrs(result)}
+        for key, value in attrs.items():
             if value is None:
                 continue  # HDF5 attributes have no null; absent means unknown
             f.attrs[key] = np.asarray(value, dtype=np.int64) if key == "seed_spawn_key" else value
@@ -179,6 +198,8 @@ def read_result_h5(path: str | os.PathLike) -> tuple[SimResult, dict[str, Any]]:
                                 time=float(attrs["divergence_time"]),
                                 value=float(attrs["divergence_value"]))
     spawn = attrs.get("seed_spawn_key", np.zeros(0, dtype=np.int64))
+    every = int(attrs.get("recorded_every", 1))
+    kernel_metrics = attrs.get("kernel_metrics")
     result = SimResult(
         scenario=scenario, t=arrays["t"],
         states=np.column_stack([arrays[s] for s in STATE_NAMES]),
@@ -187,7 +208,14 @@ def read_result_h5(path: str | os.PathLike) -> tuple[SimResult, dict[str, Any]]:
         reports=(np.column_stack([arrays[r] for r in report_names]) if report_names
                  else np.zeros((n, 0))),
         report_names=report_names, report_units=tuple(units[r] for r in report_names),
-        divergence=divergence, seed_spawn_key=tuple(int(k) for k in np.atleast_1d(spawn)))
+        divergence=divergence, seed_spawn_key=tuple(int(k) for k in np.atleast_1d(spawn)),
+        every=every or None, samples=int(attrs.get("samples", n)),
+        final=(np.asarray(attrs["final_state"], dtype=float) if "final_state" in attrs
+               else None),
+        kernel_metrics=None if kernel_metrics is None else np.asarray(kernel_metrics),
+        kernel_thresholds=tuple(float(x) for x in attrs.get("kernel_thresholds",
+                                                            (0.01, 0.01, 0.1))),
+        sliding=tuple(json.loads(attrs.get("sliding_channels", "[]"))))
     return result, attrs
 
 
@@ -216,7 +244,9 @@ def summary(result: SimResult, metrics: Mapping[str, Any],
     div = result.divergence
     return jsonable({
         "scenario": result.scenario.name,
-        "t_final": float(result.t[-1]),
+        "t_final": float((result.samples - 1) * result.scenario.sim.control_period),
+        "samples": int(result.samples),
+        "recorded_every": 0 if result.every is None else int(result.every),
         "final_state": result.final_state(),
         "metrics": dict(metrics),
         "diverged": div is not None,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
+import threading
 import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -67,14 +68,33 @@ def _serial_chunk(plan: SweepPlan, chunk: int):
     return compute_chunk(plan, chunk, workers=1)
 
 
+def _load_loop(plan: SweepPlan) -> None:
+    """Load (or compile) the serial loop the chunks use, in this process, before the workers
+    fork from it: a batch of one-step runs, with the serial kernel (no numba thread starts,
+    which fork would not copy)."""
+    from ddmr.sim.batch import MIN_LANE_RUNS, simulate_batch
+
+    one_step = plan.scenario.model_copy(update={"sim": plan.scenario.sim.model_copy(
+        update={"t_final": plan.scenario.sim.control_period})})
+    simulate_batch(one_step, MIN_LANE_RUNS, mode=plan.mode, workers=1)
+
+
+def _pool_context():
+    """fork where the platform has it: the workers then start with this process's modules and
+    its compiled loop already loaded (``_load_loop``); spawn elsewhere."""
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+
+
 def _iter_local(plan: SweepPlan, todo: Sequence[int], workers: int) -> Iterator[tuple[int, Any]]:
     if workers == 1 or len(todo) <= 1:
         for c in todo:
             yield c, compute_chunk(plan, c, workers=workers)
         return
-    ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    _load_loop(plan)
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context()) as pool:
         pending = {pool.submit(_serial_chunk, plan, c): c for c in todo}
+        _after_fork()
         try:
             for fut in cf.as_completed(pending):
                 yield pending[fut], fut.result()
@@ -103,6 +123,15 @@ def _iter_dask(plan: SweepPlan, todo: Sequence[int], scheduler: Any) -> Iterator
     finally:
         if own:
             client.close()
+
+
+def _after_fork() -> None:
+    """While the workers compute, this process imports what the summary's figures need."""
+    threading.Thread(target=_import_matplotlib, daemon=True).start()
+
+
+def _import_matplotlib() -> None:
+    import matplotlib.figure  # noqa: F401
 
 
 def _resolve_workers(workers: int | None) -> int:

@@ -1,0 +1,51 @@
+"""Fast mode against the exact loop, for every built-in controller pairing: throughput of the
+same 10 s runs of `thesis-disturbed` in one process, serial (one thread), after a warm-up that
+compiles both loops."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from common import timed
+
+
+def run(repeats: int, quick: bool) -> dict:
+    from ddmr import available_controllers, controller_config, load_scenario, simulate_batch
+    from ddmr.config.registry import ALIASES
+
+    base = load_scenario("thesis-disturbed", ["sim.t_final=2.0"] if quick else [])
+    n = 64 if quick else 128
+    names = [c for c in available_controllers() if c not in ALIASES]
+    if quick:
+        names = names[:3]
+    out = {}
+    for name in names:
+        sc = base.model_copy(update={"controller": controller_config(name)})
+        variations = [{"initial.x": 0.01 * i, "seed": i} for i in range(n)]
+        exact = timed(lambda: simulate_batch(sc, variations, workers=1), repeats)
+        fast = timed(lambda: simulate_batch(sc, variations, mode="fast", workers=1), repeats)
+        e = simulate_batch(sc, variations, workers=1)
+        f = simulate_batch(sc, variations, mode="fast", workers=1)
+        out[name] = {"runs": n, "exact_runs_per_s": n / exact["median_s"],
+                     "fast_runs_per_s": n / fast["median_s"],
+                     "ratio": exact["median_s"] / fast["median_s"],
+                     "bit_equal": bool(np.array_equal(e.metrics, f.metrics, equal_nan=True)),
+                     "lane_runs": int(f.lane_runs), "repeats": repeats}
+    return out
+
+
+def render(r: dict) -> list[str]:
+    ratios = [v["ratio"] for v in r.values()]
+    lines = ["## Fast mode for every controller", "",
+             f"Serial throughput (one thread) of {next(iter(r.values()))['runs']} ten-second "
+             f"`thesis-disturbed` runs per pairing, exact loop against fast mode, medians of "
+             f"{next(iter(r.values()))['repeats']} timings each; `bit_equal`: every metric of "
+             f"every run identical in both modes. Ratio over the {len(r)} pairings: "
+             f"{min(ratios):.2f}–{max(ratios):.2f}× (median {np.median(ratios):.2f}×; target "
+             f"≥ 2.5×).", "",
+             "| controller | exact runs/s | fast runs/s | fast / exact | bit-equal |",
+             "|---|---|---|---|---|"]
+    for name, v in sorted(r.items(), key=lambda kv: kv[1]["ratio"]):
+        lines.append(f"| `{name}` | {v['exact_runs_per_s']:.0f} | {v['fast_runs_per_s']:.0f} | "
+                     f"{v['ratio']:.2f}× | {'yes' if v['bit_equal'] else 'NO'} |")
+    return lines + [""]
