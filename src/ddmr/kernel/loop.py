@@ -169,7 +169,7 @@ def cascade_step(t, X, cos_theta, sin_theta, ref, Pn, og, ok, ig, ik, cfg, cm, o
 def _controller_stage(W, t, T, ref, schedule, n_sched):
     """Stage 2 for every lane: the controller, its report channels and the suspect flag."""
     for i in range(L):
-        X = load_rows(W, W_X, i, N_STATE, L)
+        X = load_rows(W, W_X + i, N_STATE, L)
         cos_theta, sin_theta = mvec.cos_sin(X[2])
         W[W_TRIG + i] = cos_theta
         W[W_TRIG + L + i] = sin_theta
@@ -178,15 +178,15 @@ def _controller_stage(W, t, T, ref, schedule, n_sched):
             channels = ()
         else:
             tau_r, tau_l, channels, cm, om, im = cascade_step(
-                t, X, cos_theta, sin_theta, ref, load_rows(W, W_PN, i, N_PARAMS, L),
-                load_rows(W, W_OG, i, N_OG, L), load_rows(W, W_OK, i, N_OK, L),
-                load_rows(W, W_IG, i, N_IG, L), load_rows(W, W_IK, i, N_IK, L),
-                load_rows(W, W_CFG, i, N_CFG, L), load_rows(W, W_CM, i, N_CM, L),
-                load_rows(W, W_OM, i, N_OM, L), load_rows(W, W_IM, i, N_IM, L), T)
-            store_rows(W, W_CM, i, cm, L)
-            store_rows(W, W_OM, i, om, L)
-            store_rows(W, W_IM, i, im, L)
-            store_rows(W, W_CH, i, channels, L)
+                t, X, cos_theta, sin_theta, ref, load_rows(W, W_PN + i, N_PARAMS, L),
+                load_rows(W, W_OG + i, N_OG, L), load_rows(W, W_OK + i, N_OK, L),
+                load_rows(W, W_IG + i, N_IG, L), load_rows(W, W_IK + i, N_IK, L),
+                load_rows(W, W_CFG + i, N_CFG, L), load_rows(W, W_CM + i, N_CM, L),
+                load_rows(W, W_OM + i, N_OM, L), load_rows(W, W_IM + i, N_IM, L), T)
+            store_rows(W, W_CM + i, cm, L)
+            store_rows(W, W_OM + i, om, L)
+            store_rows(W, W_IM + i, im, L)
+            store_rows(W, W_CH + i, channels, L)
         W[W_TAU + i] = tau_r
         W[W_TAU + L + i] = tau_l
         W[W_SUSPECT + i] = suspect(X, tau_r, tau_l, channels)
@@ -196,7 +196,7 @@ def _controller_stage(W, t, T, ref, schedule, n_sched):
 def _metrics_stage(W, k, t, T, ref, mcfg):
     """Stage 3b for every lane still running: fold this sample into the accumulator."""
     for i in range(L):
-        X = load_rows(W, W_X, i, N_STATE, L)
+        X = load_rows(W, W_X + i, N_STATE, L)
         if OPEN_LOOP:
             pos = math.nan
             head = math.nan
@@ -205,10 +205,10 @@ def _metrics_stage(W, k, t, T, ref, mcfg):
         s_r = W[W_CH + CH_SLIDING_R * L + i] if CH_SLIDING_R >= 0 else math.nan
         s_l = W[W_CH + CH_SLIDING_L * L + i] if CH_SLIDING_L >= 0 else math.nan
         guard = W[W_CH + CH_GUARD * L + i] if CH_GUARD >= 0 else math.nan
-        old = load_rows(W, W_ACC, i, N_ACC, L)
+        old = load_rows(W, W_ACC + i, N_ACC, L)
         new = metrics_step(old, k, t, T, pos, head, W[W_TAU + i], W[W_TAU + L + i], X[5], X[6],
                            s_r, s_l, guard, mcfg)
-        store_rows(W, W_ACC, i, new if W[W_ALIVE + i] != 0.0 else old, L)
+        store_rows(W, W_ACC + i, new if W[W_ALIVE + i] != 0.0 else old, L)
 
 
 @kernel_function
@@ -228,24 +228,24 @@ def _plant_stage(W, t, h, substeps, matched):
         r1 = matched_term(matched, 0, tj + h)
         l1 = matched_term(matched, 1, tj + h)
         if L == 1:  # one run: no lanes to keep in step, take the library's trig where needed
-            X = load_rows(W, W_X, 0, N_STATE, L)
-            inc = rk4_increments(load_rows(W, W_P, 0, N_PARAMS, L), W[W_TRIG], W[W_TRIG + 1],
+            X = load_rows(W, W_X + 0, N_STATE, L)
+            inc = rk4_increments(load_rows(W, W_P + 0, N_PARAMS, L), W[W_TRIG], W[W_TRIG + 1],
                                  X[5], X[6], W[W_TAU] + W[W_EXT], W[W_TAU + 1] + W[W_EXT + 1],
                                  r0, l0, rh, lh, r1, l1, h, False)
-            store_rows(W, W_X, 0, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
+            store_rows(W, W_X + 0, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
                                    X[4] + inc[4], X[5] + inc[5], X[6] + inc[6]), L)
             c_next, s_next = sincos_shift(W[W_TRIG], W[W_TRIG + 1], inc[2])
             W[W_TRIG] = c_next
             W[W_TRIG + 1] = s_next
             continue
         for i in range(L):
-            X = load_rows(W, W_X, i, N_STATE, L)
+            X = load_rows(W, W_X + i, N_STATE, L)
             c1 = W[W_TRIG + i]
             s1 = W[W_TRIG + L + i]
-            inc = rk4_increments(load_rows(W, W_P, i, N_PARAMS, L), c1, s1, X[5], X[6],
+            inc = rk4_increments(load_rows(W, W_P + i, N_PARAMS, L), c1, s1, X[5], X[6],
                                  W[W_TAU + i] + W[W_EXT + i], W[W_TAU + L + i] + W[W_EXT + L + i],
                                  r0, l0, rh, lh, r1, l1, h, True)
-            store_rows(W, W_XN, i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
+            store_rows(W, W_XN + i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
                                     X[4] + inc[4], X[5] + inc[5], X[6] + inc[6]), L)
             c_next, s_next = sincos_shift_series(c1, s1, inc[2])
             W[W_TRIG_NEXT + i] = c_next
@@ -253,14 +253,14 @@ def _plant_stage(W, t, h, substeps, matched):
             W[W_BIG + i] = 1.0 if inc[7] > SERIES_SHIFT_LIMIT else 0.0
         for i in range(L):
             if W[W_BIG + i] != 0.0:  # a fast turn: redo this lane's step as exact arithmetic
-                X = load_rows(W, W_X, i, N_STATE, L)
+                X = load_rows(W, W_X + i, N_STATE, L)
                 c1 = W[W_TRIG + i]
                 s1 = W[W_TRIG + L + i]
-                inc = rk4_increments(load_rows(W, W_P, i, N_PARAMS, L), c1, s1, X[5], X[6],
+                inc = rk4_increments(load_rows(W, W_P + i, N_PARAMS, L), c1, s1, X[5], X[6],
                                      W[W_TAU + i] + W[W_EXT + i],
                                      W[W_TAU + L + i] + W[W_EXT + L + i],
                                      r0, l0, rh, lh, r1, l1, h, False)
-                store_rows(W, W_XN, i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2],
+                store_rows(W, W_XN + i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2],
                                         X[3] + inc[3], X[4] + inc[4], X[5] + inc[5],
                                         X[6] + inc[6]), L)
                 c_next, s_next = sincos_shift(c1, s1, inc[2])
@@ -330,8 +330,8 @@ def run_group(W, shared, lanes, recording, out):
             if decimate > 0 and k % decimate == 0:
                 _record(W, i, k // decimate, ext_r, ext_l, rec_X, rec_tau, rec_ext, rec_ch)
             if W[W_SUSPECT + i] != 0.0 or not (math.isfinite(ext_r) and math.isfinite(ext_l)):
-                X = load_rows(W, W_X, i, N_STATE, L)
-                channels = load_rows(W, W_CH, i, N_CH, L)
+                X = load_rows(W, W_X + i, N_STATE, L)
+                channels = load_rows(W, W_CH + i, N_CH, L)
                 bad = first_bad(X, W[W_TAU + i], W[W_TAU + L + i], ext_r, ext_l, channels)
                 if bad >= 0:
                     W[W_ALIVE + i] = 0.0
@@ -357,7 +357,7 @@ def run_group(W, shared, lanes, recording, out):
             for j in range(N_STATE):
                 out_X[i, j] = W[W_X + j * L + i]
         if accumulate and W[W_ACC + i] > 0.0:  # samples accumulated
-            metrics_finalize_into(load_rows(W, W_ACC, i, N_ACC, L), out_metrics[i])
+            metrics_finalize_into(load_rows(W, W_ACC + i, N_ACC, L), out_metrics[i])
         else:
             for j in range(N_METRICS):
                 out_metrics[i, j] = math.nan
@@ -396,10 +396,10 @@ def pack_lane(W, i, P, Pn, X0, og, ig, cfg, T):
         W[W_CFG + j * L + i] = cfg[j]
     if not OPEN_LOOP:
         context = (0.0, T)
-        store_rows(W, W_OK, i, outer_prepare(load_rows(W, W_OG, i, N_OG, L), context), L)
+        store_rows(W, W_OK + i, outer_prepare(load_rows(W, W_OG + i, N_OG, L), context), L)
         context = (0.0, T, cfg[0], cfg[1])
-        store_rows(W, W_IK, i, inner_prepare(load_rows(W, W_IG, i, N_IG, L), context), L)
-    store_rows(W, W_ACC, i, metrics_initial(), L)
+        store_rows(W, W_IK + i, inner_prepare(load_rows(W, W_IG + i, N_IG, L), context), L)
+    store_rows(W, W_ACC + i, metrics_initial(), L)
     W[W_TRIG + i] = 1.0
     W[W_ALIVE + i] = 1.0
 

@@ -2,11 +2,12 @@
 
 A lane group keeps each signal of its runs in one row of ``LANES`` consecutive floats of a single
 float64 buffer ``W``; signal j of a block starting at ``base`` lives at ``W[base + j * stride +
-i]`` for lane i. ``load_rows(W, base, i, n, stride)`` returns those n values of lane i as a
-tuple, ``store_rows(W, base, i, values, stride)`` writes a tuple back. n and stride must be
+i]`` for lane i. ``load_rows(W, base + i, n, stride)`` returns those n values of lane i as a
+tuple, ``store_rows(W, base + i, values, stride)`` writes a tuple back. n and stride must be
 compile-time constants (module-level integers), so that each access is a constant offset from
 ``W``: LLVM then sees that rows do not overlap and vectorises the loop over i without run-time
-aliasing checks. Both are generated for each n at compile time (numba ``overload``).
+aliasing checks. Both are generated for each (n, stride) at compile time (numba ``overload``):
+the start is an ordinary integer, so one compiled helper serves every block of that shape.
 """
 
 from __future__ import annotations
@@ -20,15 +21,15 @@ __all__ = ["load_rows", "store_rows", "tuple_sum", "tuple_max_abs", "first_nonfi
 _JIT_OPTIONS = {"forceinline": True, "error_model": "numpy", "_nrt": False}
 
 
-def load_rows(W, base, i, n, stride):  # pragma: no cover - replaced by the overload in jit code
-    """(W[base + i], W[base + stride + i], …): n values of lane i."""
-    return tuple(W[base + j * stride + i] for j in range(n))
+def load_rows(W, start, n, stride):  # pragma: no cover - replaced by the overload in jit code
+    """(W[start], W[start + stride], …): n values."""
+    return tuple(W[start + j * stride] for j in range(n))
 
 
-def store_rows(W, base, i, values, stride):  # pragma: no cover - replaced in jit code
-    """W[base + j * stride + i] = values[j] for every j."""
+def store_rows(W, start, values, stride):  # pragma: no cover - replaced in jit code
+    """W[start + j * stride] = values[j] for every j."""
     for j, value in enumerate(values):
-        W[base + j * stride + i] = value
+        W[start + j * stride] = value
 
 
 def tuple_sum(values):  # pragma: no cover - replaced in jit code
@@ -65,19 +66,19 @@ def _compile(source: str):
 
 
 @overload(load_rows, jit_options=_JIT_OPTIONS)
-def _load_rows(W, base, i, n, stride):
+def _load_rows(W, start, n, stride):
     count, step = _literal(n, "n"), _literal(stride, "stride")
-    items = "".join(f"W[base + {j * step} + i], " for j in range(count))
-    return _compile(f"def impl(W, base, i, n, stride):\n    return ({items})\n")
+    items = "".join(f"W[start + {j * step}], " for j in range(count))
+    return _compile(f"def impl(W, start, n, stride):\n    return ({items})\n")
 
 
 @overload(store_rows, jit_options=_JIT_OPTIONS)
-def _store_rows(W, base, i, values, stride):
+def _store_rows(W, start, values, stride):
     step = _literal(stride, "stride")
     if not isinstance(values, types.BaseTuple):
         raise errors.TypingError("store_rows takes a tuple of values")
-    lines = [f"    W[base + {j * step} + i] = values[{j}]" for j in range(len(values))]
-    return _compile("def impl(W, base, i, values, stride):\n" + ("\n".join(lines) or "    pass")
+    lines = [f"    W[start + {j * step}] = values[{j}]" for j in range(len(values))]
+    return _compile("def impl(W, start, values, stride):\n" + ("\n".join(lines) or "    pass")
                     + "\n")
 
 
