@@ -81,15 +81,20 @@ def _installed(tmp_path: Path, package: Path) -> Path:
     return site
 
 
-def _ddmr(args, site: Path, cache: Path, cwd: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=str(site), NUMBA_CACHE_DIR=str(cache), MPLBACKEND="Agg")
+def _ddmr(args, site: Path, cache: Path | None, cwd: Path) -> subprocess.CompletedProcess:
+    """``python -m ddmr args`` with the plug-in installed; compiled code in ``cache`` (None:
+    this process's cache, so that only what involves the plug-in compiles)."""
+    from ddmr.kernel.cache import cache_root
+
+    env = dict(os.environ, PYTHONPATH=str(site), MPLBACKEND="Agg",
+               NUMBA_CACHE_DIR=str(cache if cache is not None else cache_root()))
     return subprocess.run([sys.executable, "-m", "ddmr", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=900)
 
 
 def test_entry_point_plugin_through_the_cli(tmp_path):
     site = _installed(tmp_path, PACKAGE)
-    cache = tmp_path / "cache"
+    cache = None
     toml = tmp_path / "pd.toml"
     toml.write_text('name = "pd-circle"\n[sim]\nt_final = 4.0\n[controller]\ntype = "cascade"\n'
                     '[controller.outer]\nlaw = "kanayama"\n[controller.inner]\nlaw = "pd"\n'
@@ -117,7 +122,7 @@ def test_an_edited_plugin_never_runs_stale(tmp_path):
     """The compiled loop of a composition with a plug-in is keyed on the plug-in's sources: edit
     the law and the next run compiles and runs the new code (same cache directory)."""
     site = _installed(tmp_path, PACKAGE)
-    cache = tmp_path / "cache"
+    cache = None
     args = ["run", "thesis-circle", "--no-figures", "--set", 'controller.inner.law="pd"',
             "--set", "sim.t_final=1.0", "--out", str(tmp_path / "run")]
 
@@ -136,3 +141,22 @@ def test_an_edited_plugin_never_runs_stale(tmp_path):
     assert after != before and math.isfinite(after)
     source.write_text(text)
     assert final_error() == before  # and back again
+
+
+def test_a_law_without_lanes_takes_the_exact_loop_and_says_so_once(pd_law):
+    import dataclasses
+    import warnings
+
+    no_lanes = dataclasses.replace(pd_law, name="pd-no-lanes", lanes=False)
+    register_controller(no_lanes, replace=True)
+    sc = _scenario("kanayama+pd-no-lanes", **{"sim.t_final": 0.5})
+    variations = [{"initial.x": 0.05 * i} for i in range(13)]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fast = ddmr.simulate_batch(sc, variations, mode="fast", workers=1)
+        ddmr.simulate_batch(sc, variations, mode="fast", workers=1)
+    said = [w for w in caught if "lanes=False" in str(w.message)]
+    assert len(said) == 1 and "kanayama+pd-no-lanes" in str(said[0].message)
+    assert fast.lane_runs == 0
+    np.testing.assert_array_equal(fast.metrics,
+                                  ddmr.simulate_batch(sc, variations, workers=1).metrics)

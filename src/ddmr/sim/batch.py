@@ -146,6 +146,16 @@ class _Call:
     lanes: int
 
 
+_SAID: set[str] = set()
+
+
+def _say_once(message: str) -> None:
+    """A ``RuntimeWarning`` the first time ``message`` arises in this process."""
+    if message not in _SAID:
+        _SAID.add(message)
+        warnings.warn(message, RuntimeWarning, stacklevel=4)
+
+
 def _plan_calls(inputs: list[RunInputs], mode: str) -> list[_Call]:
     groups: dict[tuple, list[int]] = {}
     for j, k in enumerate(inputs):
@@ -153,7 +163,11 @@ def _plan_calls(inputs: list[RunInputs], mode: str) -> list[_Call]:
     calls = []
     fast, _ = fast_mode_available()
     for members in groups.values():
-        law_lanes = inputs[members[0]].outer.lanes and inputs[members[0]].inner.lanes
+        first = inputs[members[0]]
+        law_lanes = first.outer.lanes and first.inner.lanes
+        if mode == "fast" and not law_lanes:
+            _say_once(f"{first.controller_name}: its law's declaration says lanes=False, so "
+                      f"fast mode runs it in the exact loop (same numbers, no lanes)")
         if mode == "fast" and fast and law_lanes and len(members) >= MIN_LANE_RUNS:
             calls.append(_Call(members, FAST_LANES))
         else:
