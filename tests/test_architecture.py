@@ -13,9 +13,10 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "ddmr"
 ROOT = SRC.parents[1]
-# functions allowed beyond the limit, with docs/architecture.md saying why
+# functions and files allowed beyond the limits, with docs/architecture.md saying why
 LONG_FUNCTIONS = {("kernel/model/derivation.py", "derive")}
-MAX_FILE_LINES = 460
+LONG_FILES = {"kernel/loop.py": 460}
+MAX_FILE_LINES = 400
 MAX_FUNCTION_LINES = 80
 
 
@@ -31,7 +32,7 @@ def test_files_and_functions_stay_small():
     for path in sorted(SRC.rglob("*.py")):
         rel = path.relative_to(SRC).as_posix()
         text = path.read_text(encoding="utf-8")
-        if text.count("\n") > MAX_FILE_LINES:
+        if text.count("\n") > LONG_FILES.get(rel, MAX_FILE_LINES):
             too_long.append(f"{rel}: {text.count(chr(10))} lines")
         for node in ast.walk(ast.parse(text)):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):

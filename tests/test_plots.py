@@ -9,7 +9,7 @@ import pytest
 from matplotlib.figure import Figure
 from PIL import Image, ImageChops
 
-from ddmr.analysis import plots
+from ddmr.analysis import overlays, plots
 from ddmr.analysis.animation import frame_indices, robot_outline, write_gif
 from ddmr.config.schema import (
     CascadeController, CircleReference, OpenLoopController, Scenario, SimSettings,
@@ -174,28 +174,28 @@ def test_plot_sliding(closed):
 
 def test_overlays(closed, closed2, open_loop):
     runs = [closed, closed2]
-    (ax,) = plots.plot_paths_overlay(runs, ["a", "b"]).axes
+    (ax,) = overlays.plot_paths_overlay(runs, ["a", "b"]).axes
     _eq(ax.lines[0], closed.signal("x"), closed.signal("y"))
     _eq(ax.lines[1], closed2.signal("x"), closed2.signal("y"))
     _eq(ax.lines[2], closed.signal("x_d"), closed.signal("y_d"))  # two distinct references
     _eq(ax.lines[3], closed2.signal("x_d"), closed2.signal("y_d"))
     assert [t.get_text() for t in ax.get_legend().get_texts()][:2] == ["a", "b"]
-    (ax,) = plots.plot_paths_overlay([closed, closed]).axes
+    (ax,) = overlays.plot_paths_overlay([closed, closed]).axes
     assert len(ax.lines) == 2 + 1 + 2  # one shared reference
 
-    ax_p, ax_h = plots.plot_errors_overlay(runs, ["a", "b"]).axes
+    ax_p, ax_h = overlays.plot_errors_overlay(runs, ["a", "b"]).axes
     for i, r in enumerate(runs):
         pos = np.hypot(r.signal("x_d") - r.signal("x"), r.signal("y_d") - r.signal("y"))
         np.testing.assert_allclose(ax_p.lines[i].get_ydata(), pos, rtol=1e-14)
     with pytest.raises(ValueError):
-        plots.plot_errors_overlay([closed, open_loop])
+        overlays.plot_errors_overlay([closed, open_loop])
 
-    ax_r, ax_l = plots.plot_torques_overlay(runs + [open_loop], ["a", "b", "c"]).axes
+    ax_r, ax_l = overlays.plot_torques_overlay(runs + [open_loop], ["a", "b", "c"]).axes
     for i, r in enumerate(runs + [open_loop]):
         _eq(ax_r.lines[i], r.t, r.tau[:, 0])
         _eq(ax_l.lines[i], r.t, r.tau[:, 1])
     with pytest.raises(ValueError, match="labels"):
-        plots.plot_torques_overlay(runs, ["only one"])
+        overlays.plot_torques_overlay(runs, ["only one"])
 
 
 def test_run_figures_sets(closed, open_loop, tmp_path):
@@ -217,6 +217,36 @@ def test_run_figures_sets(closed, open_loop, tmp_path):
     fig_w, fig_h = ol["path"].get_size_inches()
     assert (w, h) == (round(fig_w * 150), round(fig_h * 150))
     assert not list(tmp_path.glob(".*"))  # no temporary files left
+
+
+def test_long_lines_are_drawn_from_an_envelope_that_keeps_every_extreme():
+    """Beyond MAX_LINE_POINTS a time series is drawn from per-bucket minima and maxima: in time
+    order, every bucket's extremes kept (so the line's range and every peak are the signal's),
+    a NaN-only stretch a gap; shorter lines are drawn as they are."""
+    from ddmr.analysis.figstyle import MAX_LINE_POINTS, envelope, thin_path
+
+    rng = np.random.default_rng(3)
+    n = 1_000_001
+    t = np.linspace(0.0, 1000.0, n)
+    y = np.sin(t) + 0.05 * rng.standard_normal(n)
+    y[123_456] = 9.0  # one spike
+    y[600_000:600_500] = np.nan
+    te, ye = envelope(t, y)
+    assert MAX_LINE_POINTS // 4 < te.size <= 2 * MAX_LINE_POINTS
+    assert np.all(np.diff(te) > 0)
+    assert np.nanmax(ye) == 9.0 and np.nanmin(ye) == np.nanmin(y)
+    idx = np.searchsorted(t, te)
+    np.testing.assert_array_equal(ye, y[idx])  # only samples of the signal itself
+    for a in range(0, n - 50_000, 50_000):  # coarse windows: the same range as the signal
+        win = (te >= t[a]) & (te < t[a + 50_000])
+        if np.isfinite(y[a:a + 50_000]).all():
+            assert np.nanmax(ye[win]) >= np.max(y[a + 500:a + 49_500])
+            assert np.nanmin(ye[win]) <= np.min(y[a + 500:a + 49_500])
+    short_t, short_y = t[:MAX_LINE_POINTS], y[:MAX_LINE_POINTS]
+    np.testing.assert_array_equal(envelope(short_t, short_y)[0], short_t)
+    np.testing.assert_array_equal(envelope(short_t, short_y)[1], short_y)
+    xp, yp = thin_path(np.cos(t), np.sin(t))
+    assert xp.size <= MAX_LINE_POINTS + 1 and xp[-1] == np.cos(t[-1]) and yp[0] == 0.0
 
 
 # --- animation ------------------------------------------------------------------------------

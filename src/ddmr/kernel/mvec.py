@@ -17,9 +17,8 @@ Where libmvec or AVX2 is missing (``WIDTH == 1``) the functions are libm's, on b
 bit-equal, slower in fast mode. Accuracy: libmvec is within 4 ulp of the correctly rounded value
 (glibc manual, "Known Maximum Errors in Math Functions").
 
-``libm_atan`` is libm's atan (the value the baseline laws have always used) with a 4-lane
-variant that calls it four times, so that a loop calling it still vectorises; its values are
-libm's on every path.
+``libm_atan`` is libm's atan with a 4-lane variant calling it once per lane, so that a loop
+calling it still vectorises; its values are libm's (the baseline laws') on every path.
 
 Packing. A single run evaluates a law one value at a time, on its chain of dependent
 operations, where what counts is how soon results come back. ``each_exp(vm, (a, b, c, d))``
@@ -38,9 +37,8 @@ from numba import njit
 
 from ddmr.kernel.jit import kernel_function
 
-__all__ = ["WIDTH", "BACKEND", "exp", "log", "tanh", "pow", "cos", "sin", "cos_sin",
-           "libm_atan", "PACKED", "LANEWISE", "each_exp", "each_log", "each_tanh", "each_pow",
-           "VectorMath"]
+__all__ = ["WIDTH", "BACKEND", "exp", "log", "tanh", "pow", "cos", "sin", "cos_sin", "libm_atan",
+           "PACKED", "LANEWISE", "each_exp", "each_log", "each_tanh", "each_pow", "VectorMath"]
 
 
 def _libmvec_width() -> int:
@@ -102,6 +100,21 @@ def _lane0_wrapper(module, name: str, n_args: int):
     return fn
 
 
+def _keep(module, fn) -> None:
+    """List ``fn`` in ``llvm.compiler.used``: nothing calls the 4-lane variant before the
+    vectoriser does, and without this LLVM drops it first (and with it the vectorisation)."""
+    from llvmlite import ir
+
+    ptr = ir.IntType(8).as_pointer()
+    old = module.globals.pop("llvm.compiler.used", None)
+    module.scope._useset.discard("llvm.compiler.used")
+    items = (list(old.initializer.constant) if old is not None else []) + [fn.bitcast(ptr)]
+    used = ir.GlobalVariable(module, ir.ArrayType(ptr, len(items)), "llvm.compiler.used")
+    used.linkage = "appending"
+    used.section = "llvm.metadata"
+    used.initializer = ir.Constant(ir.ArrayType(ptr, len(items)), items)
+
+
 def _libm_wrapper(module, name: str):
     """``double ddmr_libm_<name>(double)`` calling libm, with a 4-lane variant that calls libm
     once per lane (so a loop calling it can vectorise around it; its values stay libm's)."""
@@ -125,6 +138,7 @@ def _libm_wrapper(module, name: str):
         value = builder.call(libm, [builder.extract_element(vector_fn.args[0], idx)])
         out = builder.insert_element(out, value, idx)
     builder.ret(out)
+    _keep(module, vector_fn)
     fn = ir.Function(module, ir.FunctionType(dty, [dty]), scalar_name)
     fn.linkage = "linkonce_odr"
     _set_attributes(fn, f"_ZGV_LLVM_N4v_{scalar_name}({vector_name})")

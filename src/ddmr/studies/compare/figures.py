@@ -79,7 +79,7 @@ def write_figures(results: Mapping[str, Any], records: list[RunRecord], names: l
                   directory: Path) -> dict[str, str]:
     """Overlay figures of the runs ``names`` (``results``: name -> ``SimResult``) written as
     ``directory/{paths,errors,torques}.png``; return kind -> path."""
-    from ddmr.analysis.plots import plot_errors_overlay, plot_paths_overlay, plot_torques_overlay
+    from ddmr.analysis.overlays import plot_errors_overlay, plot_paths_overlay, plot_torques_overlay
     from ddmr.sim.files import atomic_path
 
     directory.mkdir(parents=True, exist_ok=True)

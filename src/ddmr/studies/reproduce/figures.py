@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from matplotlib.figure import Figure
 
-from ddmr.analysis import plots
+from ddmr.analysis import overlays, plots
 from ddmr.analysis.fmt import number
 from ddmr.analysis.report import FigureEntry
 from ddmr.studies.reproduce.experiments import SATURATION_NM, Runs
@@ -79,7 +79,7 @@ FIGURES: tuple[FigureSpec, ...] = (
                "The robot achieves the desired trajectory just after moving nearly 2 m.",
                "Runs thesis-circle (start (0, 0, 0), the caption) and "
                "thesis-circle-from-2-1-30deg (the text's start), with the reference circle.",
-               lambda R: plots.plot_paths_overlay(
+               lambda R: overlays.plot_paths_overlay(
                    [R["circle_origin"], R["circle_2_1_30"]],
                    ["start (0, 0, 0)", "start (2, 1, π/6)"])),
     FigureSpec("fig5_12.png", "Fig 5.12", "Inner controller tracking error of right and left wheel",
@@ -172,7 +172,7 @@ COMPARISONS: tuple[tuple[str, str, str, tuple[str, ...], tuple[str, ...], Callab
      "Isolates the matched uncertainty sin(20 t) from the external Gaussian torque.",
      ("undisturbed", "matched_only", "disturbed"),
      ("no disturbance", "matched sin(20 t) only", "matched + Gaussian torque"),
-     plots.plot_errors_overlay),
+     overlays.plot_errors_overlay),
 )
 
 

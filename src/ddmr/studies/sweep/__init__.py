@@ -10,11 +10,12 @@ missing ones (``store``), and the merged table is summarised in ``summary.md`` w
 from ddmr.studies.sweep.errors import SweepError, SweepMismatch
 from ddmr.studies.sweep.plan import (DEFAULT_CHUNK_SIZE, GridSpec, SweepPlan, VarySpec,
                                      parse_grid, parse_vary, plan_from_options, validate_plan)
-from ddmr.studies.sweep.runner import SweepOutcome, compute_chunk, run_sweep
+from ddmr.studies.sweep.runner import (SweepOutcome, chunk_columns, chunk_table, compute_chunk,
+                                       run_sweep)
 from ddmr.studies.sweep.store import FORMAT_VERSION, read_runs, record
 from ddmr.studies.sweep.summary import write_summary
 
 __all__ = ["VarySpec", "GridSpec", "SweepPlan", "SweepOutcome", "SweepError", "SweepMismatch",
            "parse_vary", "parse_grid", "plan_from_options", "validate_plan", "compute_chunk",
-           "run_sweep", "read_runs", "record", "write_summary", "FORMAT_VERSION",
-           "DEFAULT_CHUNK_SIZE"]
+           "chunk_columns", "chunk_table", "run_sweep", "read_runs", "record", "write_summary",
+           "FORMAT_VERSION", "DEFAULT_CHUNK_SIZE"]

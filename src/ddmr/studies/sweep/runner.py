@@ -17,22 +17,30 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ddmr.studies.sweep import store
 from ddmr.studies.sweep.errors import SweepError
 from ddmr.studies.sweep.plan import SweepPlan, validate_plan
 from ddmr.studies.sweep.summary import write_summary
 
-__all__ = ["SweepOutcome", "compute_chunk", "run_sweep"]
+__all__ = ["SweepOutcome", "chunk_columns", "chunk_table", "compute_chunk", "run_sweep"]
 
 
 def compute_chunk(plan: SweepPlan, chunk: int, *, workers: int | None = 1):
     """Simulate chunk ``chunk`` of ``plan``; returns its rows as a ``pyarrow.Table``.
 
-    Runs in whichever process calls it (the local pool, a Dask worker). ``workers`` = 1 uses
-    the serial batch kernel, safe in any thread.
+    ``workers`` = 1 uses the serial batch kernel, safe in any thread.
     """
-    import pyarrow as pa
+    return chunk_table(plan, chunk_columns(plan, chunk, workers=workers))
 
+
+def chunk_columns(plan: SweepPlan, chunk: int, *, workers: int | None = 1) -> dict[str, Any]:
+    """Simulate chunk ``chunk`` of ``plan``; its columns as lists and NumPy arrays.
+
+    What a worker (a local process, a Dask worker) sends back: building the Arrow table is left
+    to the process that writes it, because pyarrow imports pandas on first use (0.4 s a
+    worker)."""
     from ddmr.kernel.accumulator import METRIC_NAMES
     from ddmr.kernel.model.dynamics import STATE_NAMES
     from ddmr.sim.batch import simulate_batch
@@ -55,17 +63,30 @@ def compute_chunk(plan: SweepPlan, chunk: int, *, workers: int | None = 1):
     columns["samples"] = result.rows.tolist()
     columns["bad_signal"] = [signals[b] if b >= 0 else "" for b in result.bad_signal]
     for j, name in enumerate(METRIC_NAMES):
+        columns[name] = np.ascontiguousarray(result.metrics[:, j])
+    return columns
+
+
+def chunk_table(plan: SweepPlan, columns: dict[str, Any]):
+    """``chunk_columns``' columns as the chunk's ``pyarrow.Table`` (the sweep's schema)."""
+    import pyarrow as pa
+
+    from ddmr.kernel.accumulator import METRIC_NAMES
+
+    columns = dict(columns)
+    for name in METRIC_NAMES:
         # undefined / never reached (NaN in the batch, None in compute_metrics) -> null
-        columns[name] = pa.array(result.metrics[:, j], type=pa.float64(), from_pandas=True)
+        values = columns[name]
+        columns[name] = pa.array(values, type=pa.float64(), mask=np.isnan(values))
     return pa.table(columns, schema=store.table_schema(plan))
 
 
 # ---------------------------------------------------------------------------------------------
 # where chunks run: each yields (chunk, table) as chunks finish
 
-def _serial_chunk(plan: SweepPlan, chunk: int):
+def _serial_chunk(plan: SweepPlan, chunk: int) -> dict[str, Any]:
     """One chunk with the serial kernel (the task of a pool process or a Dask worker)."""
-    return compute_chunk(plan, chunk, workers=1)
+    return chunk_columns(plan, chunk, workers=1)
 
 
 def _load_loop(plan: SweepPlan) -> None:
@@ -97,7 +118,7 @@ def _iter_local(plan: SweepPlan, todo: Sequence[int], workers: int) -> Iterator[
         _after_fork()
         try:
             for fut in cf.as_completed(pending):
-                yield pending[fut], fut.result()
+                yield pending[fut], chunk_table(plan, fut.result())
         finally:
             for fut in pending:
                 fut.cancel()
@@ -119,19 +140,22 @@ def _iter_dask(plan: SweepPlan, todo: Sequence[int], scheduler: Any) -> Iterator
                    for c in todo]
         index = {f.key: c for f, c in zip(futures, todo)}
         for fut in as_completed(futures):
-            yield index[fut.key], fut.result()
+            yield index[fut.key], chunk_table(plan, fut.result())
     finally:
         if own:
             client.close()
 
 
 def _after_fork() -> None:
-    """While the workers compute, this process imports what the summary's figures need."""
-    threading.Thread(target=_import_matplotlib, daemon=True).start()
+    """While the workers compute, this process imports what the summary and its figures
+    need."""
+    threading.Thread(target=_import_summary_modules, daemon=True).start()
 
 
-def _import_matplotlib() -> None:
+def _import_summary_modules() -> None:
     import matplotlib.figure  # noqa: F401
+    import pandas  # noqa: F401
+    import pyarrow  # noqa: F401
 
 
 def _resolve_workers(workers: int | None) -> int:
@@ -185,6 +209,7 @@ def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | 
     outcome = SweepOutcome(out=out, n_runs=plan.n_runs, n_chunks=plan.n_chunks,
                            reused=sorted(done))
     runs_done = sum(len(plan.chunk_runs(c)) for c in done)
+    tables: dict[int, Any] = {}  # the chunks computed now, kept for the merge
     bar = tqdm(total=plan.n_runs, initial=runs_done, unit="run", disable=not progress,
                desc=f"sweep {plan.scenario.name}", dynamic_ncols=True)
     try:
@@ -193,13 +218,14 @@ def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | 
                       else _iter_local(plan, todo, n_workers))
             for chunk, table in source:
                 store.write_chunk(out, chunk, table)
+                tables[chunk] = table
                 outcome.computed.append(chunk)
                 bar.update(table.num_rows)
                 if on_chunk is not None:
                     on_chunk(chunk)
     finally:
         bar.close()
-    table = store.merge(out, plan)
+    table = store.merge(out, plan, tables)
     outcome.diverged = int(sum(table.column("diverged").to_pylist()))
     outcome.files = [out / "runs.parquet", out / "sweep.json"]
     outcome.files += write_summary(out, plan, table, figures=figures)

@@ -128,8 +128,9 @@ def write_chunk(out: Path, chunk: int, table) -> None:
         pq.write_table(table, tmp)
 
 
-def merge(out: Path, plan: SweepPlan):
-    """Merge every chunk of ``plan`` into ``out/runs.parquet``; returns the merged table."""
+def merge(out: Path, plan: SweepPlan, computed: dict[int, Any] | None = None):
+    """Merge every chunk of ``plan`` into ``out/runs.parquet``; returns the merged table.
+    ``computed``: the tables of chunks this process has just written (not read back)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -138,6 +139,9 @@ def merge(out: Path, plan: SweepPlan):
     schema = table_schema(plan)
     tables = []
     for c in range(plan.n_chunks):
+        if computed and c in computed:
+            tables.append(computed[c])
+            continue
         path = chunk_path(out, c)
         try:
             t = pq.read_table(path)
