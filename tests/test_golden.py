@@ -1,7 +1,9 @@
 """Every result is what the code before the law-interface refactor computed, bit for bit.
 
 ``tests/golden/results.json`` was written by ``tests/golden/record_results.py`` on the commit
-it names. For every built-in scenario, and for every outer × inner pairing on six scenarios,
+it names. Runs that diverged are held to ``divergence.json`` instead
+(``tests/golden/record_divergence.py``: since 0.3 the divergence check names the torque that
+drove a run away, so such a run may stop a few samples earlier). For every built-in scenario, and for every outer × inner pairing on six scenarios,
 this test reruns the case and compares the number of samples, the divergence, the final state,
 a digest of the state and torque traces and every metric of ``compute_metrics`` exactly; for
 two batches it compares every metric in exact and fast mode.
@@ -22,6 +24,11 @@ from ddmr.config.loader import scenario_to_dict
 
 GOLDEN = json.loads((Path(__file__).parent / "golden" / "results.json").read_text())
 CASES = GOLDEN["cases"]
+# diverged cases under the 0.3 divergence rule (torques checked before states, 1e6 N m bound):
+# written by tests/golden/record_divergence.py; every other case is held to results.json
+_DIVERGENCE_FILE = Path(__file__).parent / "golden" / "divergence.json"
+REDIVERGED = (json.loads(_DIVERGENCE_FILE.read_text())["cases"]
+              if _DIVERGENCE_FILE.exists() else {})
 SCENARIOS = {suffix: (base, overrides) for suffix, base, overrides in
              ((s, b, eval(o)) for s, b, o in GOLDEN["pairing_scenarios"])}  # noqa: S307
 LINE_REFERENCE = {"type": "line", "x0": 0.0, "y0": 0.0, "heading": 0.0, "speed": 0.5}
@@ -86,6 +93,10 @@ def same(got, want, path=""):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_result_unchanged(case):
     want = CASES[case]
+    if want["divergence"] is not None:
+        assert case in REDIVERGED, f"{case}: diverged, and not in divergence.json"
+        assert REDIVERGED[case]["rows"] <= want["rows"]  # the new rule stops no later
+        want = REDIVERGED[case]
     result = ddmr.simulate(scenario_of(case))
     assert result.samples == want["rows"]
     div = want["divergence"]

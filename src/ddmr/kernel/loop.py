@@ -47,7 +47,7 @@ from ddmr.kernel.accumulator import (METRIC_NAMES, N_ACC, metrics_finalize_into,
                                      metrics_initial, metrics_step, tracking_error_sample)
 from ddmr.kernel.cascade import (clip_torque, computed_torque, open_loop_torque,  # noqa: E402
                                  wheel_references)
-from ddmr.kernel.checks import first_bad, signal_value, suspect  # noqa: E402
+from ddmr.kernel.checks import TORQUE_LIMIT, first_bad, signal_value, suspect  # noqa: E402
 from ddmr.kernel.disturbances import external_torque, matched_term  # noqa: E402
 from ddmr.kernel.model.dynamics import (N_STATE, SERIES_SHIFT_LIMIT,  # noqa: E402
                                         sincos_shift, sincos_shift_series)
@@ -304,7 +304,7 @@ def run_group(W, shared, lanes, recording, out):
     (0: no traces), accumulate metrics (bool), metrics configuration, and the trace arrays
     X (LANES, rows, 7), τ (LANES, rows, 2), τ_ext (LANES, rows, 2), channels (LANES, rows,
     N_CH)), ``out`` = (samples simulated (LANES,), bad signal (LANES,; −1: none; else its index
-    in ``first_bad``'s order), the bad signal's value (LANES,), final state (LANES, 7), metrics
+    in ``first_bad``'s order: inputs, torques, states, channels), the bad signal's value (LANES,), final state (LANES, 7), metrics
     (LANES, N_METRICS)). The loop allocates nothing (compiled without reference counting).
     """
     T, substeps, n_steps, ref_kind, refp, matched = shared
@@ -329,7 +329,7 @@ def run_group(W, shared, lanes, recording, out):
             W[W_EXT + L + i] = ext_l
             if decimate > 0 and k % decimate == 0:
                 _record(W, i, k // decimate, ext_r, ext_l, rec_X, rec_tau, rec_ext, rec_ch)
-            if W[W_SUSPECT + i] != 0.0 or not (math.isfinite(ext_r) and math.isfinite(ext_l)):
+            if W[W_SUSPECT + i] != 0.0 or not max(abs(ext_r), abs(ext_l)) <= TORQUE_LIMIT:
                 X = load_rows(W, W_X + i, N_STATE, L)
                 channels = load_rows(W, W_CH + i, N_CH, L)
                 bad = first_bad(X, W[W_TAU + i], W[W_TAU + L + i], ext_r, ext_l, channels)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from ddmr.config.schema import Scenario
+from ddmr.kernel.checks import STATE_LIMIT, TORQUE_LIMIT
 from ddmr.kernel.model.dynamics import STATE_NAMES, STATE_UNITS
 
 __all__ = ["SimResult", "Divergence", "SimulationDiverged", "Record", "TORQUE_NAMES"]
@@ -60,8 +62,13 @@ class Divergence:
     value: float
 
     def message(self) -> str:
-        return (f"simulation diverged: signal '{self.signal}' became {self.value!r} at "
-                f"t = {self.time:.6g} s")
+        if not math.isfinite(self.value):
+            what = f"became {self.value!r}"
+        elif self.signal in TORQUE_NAMES:
+            what = f"= {self.value:.6g} N m, beyond the {TORQUE_LIMIT:.0e} N m bound"
+        else:
+            what = f"= {self.value:.6g}, beyond the {STATE_LIMIT:.0e} bound"
+        return f"simulation diverged: signal '{self.signal}' {what} at t = {self.time:.6g} s"
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,13 +10,18 @@ from ddmr.kernel.model.dynamics import N_STATE, STATE_NAMES
 from ddmr.sim.inputs import RunInputs, build_inputs
 from ddmr.sim.results import TORQUE_NAMES, Divergence, Record, SimResult, SimulationDiverged
 
-__all__ = ["simulate", "simulate_inputs", "signal_name"]
+__all__ = ["simulate", "simulate_inputs", "signal_name", "checked_signals"]
+
+
+def checked_signals(channel_names: tuple[str, ...]) -> tuple[str, ...]:
+    """The signals of the divergence check in its order (external torques, applied torques,
+    states, channels: ``ddmr.kernel.checks.first_bad``)."""
+    return TORQUE_NAMES[2:] + TORQUE_NAMES[:2] + STATE_NAMES + tuple(channel_names)
 
 
 def signal_name(index: int, channel_names: tuple[str, ...]) -> str:
-    """The name of signal ``index`` in the divergence check's order (states, torques,
-    external torques, channels)."""
-    return (STATE_NAMES + TORQUE_NAMES + channel_names)[index]
+    """The name of signal ``index`` in the divergence check's order."""
+    return checked_signals(channel_names)[index]
 
 
 def simulate(scenario: Scenario, *, seed: int | np.random.SeedSequence | None = None,
@@ -27,9 +32,11 @@ def simulate(scenario: Scenario, *, seed: int | np.random.SeedSequence | None = 
     ``seed`` overrides ``scenario.seed`` (an int or a spawned ``SeedSequence``). ``record``: a
     ``Record``, or every how many control samples to keep (1: all, the default; None: none,
     metrics only); ``thresholds`` (position [m], heading [rad], sliding band [rad/s]) are those
-    the loop's metrics use when the traces are not kept in full. A run that produces a NaN, an Inf or a state beyond 1e10 stops there; its
-    result has ``divergence`` set and keeps the partial traces, or ``SimulationDiverged`` is
-    raised if asked.
+    the loop's metrics use when the traces are not kept in full. A run that produces a NaN or an
+    Inf, a wheel torque beyond 1e6 N m or a state beyond 1e10 stops there (the first such
+    signal in the order inputs, torques, states, channels names the cause); its result has
+    ``divergence`` set and keeps the partial traces, or ``SimulationDiverged`` is raised if
+    asked.
     """
     result = simulate_inputs(build_inputs(scenario, seed), scenario, seed=seed, record=record,
                              thresholds=thresholds)

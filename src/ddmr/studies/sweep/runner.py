@@ -42,15 +42,14 @@ def chunk_columns(plan: SweepPlan, chunk: int, *, workers: int | None = 1) -> di
     to the process that writes it, because pyarrow imports pandas on first use (0.4 s a
     worker)."""
     from ddmr.kernel.accumulator import METRIC_NAMES
-    from ddmr.kernel.model.dynamics import STATE_NAMES
     from ddmr.sim.batch import simulate_batch
-    from ddmr.sim.results import TORQUE_NAMES
+    from ddmr.sim.simulate import checked_signals
 
     run_ids = list(plan.chunk_runs(chunk))
     inputs = [plan.inputs(i) for i in run_ids]
     variations = [{**inp, "seed": plan.seed_sequence(i)} for inp, i in zip(inputs, run_ids)]
     result = simulate_batch(plan.scenario, variations, mode=plan.mode, workers=workers)
-    signals = STATE_NAMES + TORQUE_NAMES + tuple(result.report_names)
+    signals = checked_signals(result.report_names)
     columns: dict[str, Any] = {
         "run_id": run_ids,
         "grid_point": [i // plan.runs_per_point for i in run_ids],
