@@ -118,7 +118,9 @@ def test_diverged_run_is_flagged_like_simulate():
     single = simulate(scenario_for(sc, bad))
     assert single.diverged
     assert batch.diverged.tolist() == [True, False]
-    assert batch.rows[0] == len(single.t) and batch.bad_signal[0] == 5  # phi_r_dot
+    # index 7 in the check's order (τ_ext_r, τ_ext_l, x, y, θ, φ_r, φ_l, φ̇_r, …): φ̇_r
+    assert batch.rows[0] == len(single.t) and batch.bad_signal[0] == 7
+    assert single.divergence.signal == "phi_r_dot"
     np.testing.assert_array_equal(batch.metrics[0], _metric_vector(single))  # all NaN
     assert np.all(np.isnan(batch.metrics[0]))
 

@@ -142,24 +142,25 @@ def test_default_scenario_and_output_dir(tmp_path):
 
 
 def test_divergent_run_exits_3_and_keeps_partial_results(tmp_path):
-    # 1e9 N m on each wheel drives the wheel speeds past the kernel's 1e10 rad/s limit
-    result = ddmr("run", "open-loop-forward", "--out", str(tmp_path), "--set", "sim.t_final=1",
-                  "--set", "controller.torque_right=1e9", "--set", "controller.torque_left=1e9")
+    # the cascade on the clockwise circle: a torque passes the kernel's 1e6 N m bound at ~9.1 s
+    result = ddmr("run", "thesis-circle", "--out", str(tmp_path), "--set", "sim.t_final=9.5",
+                  "--set", "reference.omega=-1.0")
     assert result.returncode == 3
     assert result.stderr.count("\n") == 1 and "Traceback" not in result.stderr
-    assert "signal 'phi_r_dot'" in result.stderr and "at t = " in result.stderr
+    assert "beyond the 1e+06 N m bound at t = " in result.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["diverged"] is True
-    assert summary["divergence"]["signal"] == "phi_r_dot"
+    signal = summary["divergence"]["signal"]
+    assert signal in ("tau_r", "tau_l") and f"signal '{signal}'" in result.stderr
     t_div = summary["divergence"]["time"]
-    assert 0.0 < t_div < 1.0
+    assert 8.0 < t_div < 9.5
     assert f"t = {t_div:.6g} s" in result.stderr
     with h5py.File(tmp_path / "result.h5", "r") as f:
         assert f.attrs["status"] == "diverged"
         n = f["traces/t"].shape[0]
         assert f["traces/t"][-1] == pytest.approx(t_div)
-        assert abs(f["traces/phi_r_dot"][-1]) > 1e10
-    assert 1 < n < 1001
+        assert abs(f[f"traces/{signal}"][-1]) > 1e6 and abs(f[f"traces/{signal}"][-2]) <= 1e6
+    assert n == round(t_div / 0.001) + 1
     assert any(p.suffix == ".png" for p in tmp_path.iterdir())
 
 

@@ -28,9 +28,8 @@ def cascade_result():
 
 @pytest.fixture(scope="module")
 def diverged_result():
-    # 1e9 N m per wheel: wheel speeds pass the kernel's 1e10 rad/s state limit within 1 s
-    return simulate(load_scenario("open-loop-forward", [
-        "controller.torque_right=1e9", "controller.torque_left=1e9", "sim.t_final=1"]))
+    # the cascade on the clockwise circle: a torque passes the kernel's 1e6 N m bound at ~9.1 s
+    return simulate(load_scenario("thesis-circle", ["reference.omega=-1.0", "sim.t_final=9.5"]))
 
 
 def _leftovers(directory):
@@ -137,7 +136,7 @@ def test_read_back_equals_result(tmp_path, cascade_result):
 
 def test_diverged_status_round_trips(tmp_path, diverged_result):
     div = diverged_result.divergence
-    assert div is not None and div.signal in STATE_NAMES and div.time < 1.0
+    assert div is not None and div.signal in ("tau_r", "tau_l") and 8.0 < div.time < 9.5
     path = tmp_path / "result.h5"
     io.write_result_h5(path, diverged_result)
     back, attrs = io.read_result_h5(path)

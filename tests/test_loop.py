@@ -19,7 +19,7 @@ from ddmr.config.params import RobotParams
 from ddmr.config import load_scenario
 from ddmr.config.schema import (InitialState, OpenLoopController, Scenario, SimSettings,
                                    TorqueStep)
-from ddmr.kernel.checks import STATE_LIMIT
+from ddmr.kernel.checks import STATE_LIMIT, TORQUE_LIMIT, first_bad
 from ddmr.sim.inputs import build_inputs
 from ddmr.sim.simulate import simulate, simulate_inputs
 
@@ -243,12 +243,14 @@ def test_injected_nan_torque_stops_the_run_cleanly():
 
 
 def test_state_above_limit_is_caught_with_its_name():
-    """Enormous equal torques: pure translation (θ̇ = 0, so no Coriolis), constant wheel
-    acceleration α = τ / (M̄₁₁ + M̄₁₂). The first sample where a state exceeds 1e10, and which
-    state that is, follow from the closed form φ̇ = α t, φ = α t²/2, x = r α t²/2."""
-    tau = 1e9  # [N m]
-    scenario = _open_loop(tau, tau, t_final=1.0)
-    res = simulate(scenario)
+    """The largest torque allowed on both wheels: pure translation (θ̇ = 0, so no Coriolis),
+    constant wheel acceleration α = τ / (M̄₁₁ + M̄₁₂). The first sample where a state exceeds
+    1e10, and which state that is, follow from the closed form φ̇ = α t, φ = α t²/2,
+    x = r α t²/2."""
+    tau = TORQUE_LIMIT  # [N m]
+    t_reach = STATE_LIMIT / (_straight_line_acceleration(TABLE_5_1, tau) / TABLE_5_1.r)
+    scenario = _open_loop(tau, tau, t_final=float(np.ceil(1.2 * t_reach)))
+    res = simulate(scenario, record=1)
     assert res.divergence is not None
     r = TABLE_5_1.r
     alpha = _straight_line_acceleration(TABLE_5_1, tau) / r  # [rad/s²]
@@ -258,11 +260,53 @@ def test_state_above_limit_is_caught_with_its_name():
              if np.any(np.abs(v) > STATE_LIMIT)}
     k = min(first.values())
     expected = [n for n in STATE_NAMES if first.get(n) == k][0]
-    assert expected == "phi_r_dot"
+    assert expected == "phi_r"  # φ = α t²/2 passes 1e10 long before φ̇ = α t
     assert res.divergence.signal == expected
     assert res.divergence.time == pytest.approx(t[k], abs=1e-12)
     assert abs(res.divergence.value) > STATE_LIMIT
     assert np.all(np.abs(res.states[:-1]) <= STATE_LIMIT)
+
+
+def test_a_torque_beyond_its_bound_is_named_before_the_state_it_would_ruin():
+    """A finite torque of 1e300 N m would make the state NaN one period later; the check names
+    the torque, at the sample it is applied, with the bound it broke."""
+    scenario = _open_loop(0.78, 0.78, t_final=1.0)
+    inputs = build_inputs(scenario)
+    for tau, bad in ((1e300, True), (2 * TORQUE_LIMIT, True), (TORQUE_LIMIT, False)):
+        schedule = np.vstack([inputs.schedule, [0.25, 0.78, -tau]])
+        res = simulate_inputs(dataclasses.replace(inputs, schedule=schedule), scenario)
+        if not bad:
+            assert res.divergence is None
+            continue
+        assert (res.divergence.signal, res.divergence.time, res.divergence.value) == (
+            "tau_l", 0.25, -tau)
+        assert "N m, beyond the 1e+06 N m bound at t = 0.25 s" in res.divergence.message()
+        assert np.all(np.isfinite(res.states))
+
+
+def test_the_check_names_inputs_then_the_state_then_torques_then_channels():
+    nan = math.nan
+    X = (0.0,) * 7
+    bad_x = (0.0, 0.0, nan, 0.0, 0.0, 0.0, 2e10)  # θ is not finite, φ̇_l beyond 1e10
+    cases = [((bad_x, nan, nan, nan, 0.0, (nan,)), 0), ((bad_x, nan, nan, 0.0, -2e6, (nan,)), 1),
+             ((bad_x, 2e6, nan, 0.0, 0.0, (nan,)), 4), ((X[:6] + (-2e10,), 2e6, 0.0, 0.0, 0.0, (nan,)), 8),
+             ((X, 2e6, nan, 0.0, 0.0, (nan,)), 9), ((X, 0.0, -2e6, 0.0, 0.0, (nan,)), 10),
+             ((X, 1e6, -1e6, 1e6, -1e6, (0.0, nan)), 12), ((X, 0.0, 0.0, 0.0, 0.0, (1.0,)), -1)]
+    for args, want in cases:
+        assert first_bad(*args) == want, args
+
+
+def test_a_diverging_cascade_stops_at_its_first_torque_beyond_the_bound():
+    """The clockwise circle drives the thesis cascade away after about 9 s. Independently of
+    the check: the run must stop at the first recorded sample whose torque leaves ±1e6 N m,
+    with every earlier torque and state sound."""
+    scenario = load_scenario("thesis-circle", ["reference.omega=-1.0"])
+    res = simulate(scenario)
+    assert res.divergence is not None and res.divergence.signal in ("tau_r", "tau_l")
+    beyond = np.flatnonzero(np.any(~(np.abs(res.tau) <= TORQUE_LIMIT), axis=1))
+    assert beyond.tolist() == [res.t.size - 1]
+    assert res.divergence.time == res.t[-1] and 8.0 < res.t[-1] < 10.0
+    assert np.all(np.abs(res.states) <= STATE_LIMIT)
 
 
 def test_open_loop_torque_steps_are_held_from_their_sample():

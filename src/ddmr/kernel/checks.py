@@ -1,11 +1,11 @@
 """The divergence check of every control sample: the first signal that is not finite or lies
-beyond its bound, in the order inputs (external torques), applied torques, states, report
-channels, so that the cause is named before what it caused (a torque of 1e300 N m is reported,
-not the NaN state it leads to one period later)."""
+beyond its bound, in causal order: the inputs (external torques), the sampled state, the applied
+torques the controller computed from that state, its report channels. A state is the result of
+the torques of the period before (checked at their own sample), so a run is stopped on its
+cause: a torque of 1e300 N m is reported at the sample it is applied, not as the NaN state it
+would produce one period later."""
 
 from __future__ import annotations
-
-import math
 
 from ddmr.kernel.jit import kernel_function
 from ddmr.kernel.model.dynamics import N_STATE
@@ -20,18 +20,18 @@ TORQUE_LIMIT = 1e6  # [N m] an applied or external wheel torque beyond this coun
 @kernel_function
 def first_bad(X, tau_r, tau_l, ext_r, ext_l, channels):
     """Index of the first non-finite or out-of-bound signal of a sample in
-    (τ_ext_r, τ_ext_l, τ_r, τ_l, state…, channels…), or −1 when all are sound."""
+    (τ_ext_r, τ_ext_l, state…, τ_r, τ_l, channels…), or −1 when all are sound."""
     if not (abs(ext_r) <= TORQUE_LIMIT):
         return 0
     if not (abs(ext_l) <= TORQUE_LIMIT):
         return 1
-    if not (abs(tau_r) <= TORQUE_LIMIT):
-        return 2
-    if not (abs(tau_l) <= TORQUE_LIMIT):
-        return 3
     for j in range(N_STATE):  # X: a UniTuple, whose run-time index numba supports
         if not (abs(X[j]) <= STATE_LIMIT):
-            return 4 + j
+            return 2 + j
+    if not (abs(tau_r) <= TORQUE_LIMIT):
+        return 2 + N_STATE
+    if not (abs(tau_l) <= TORQUE_LIMIT):
+        return 3 + N_STATE
     j = first_nonfinite(channels)
     return -1 if j < 0 else 4 + N_STATE + j
 
@@ -43,12 +43,12 @@ def signal_value(X, tau_r, tau_l, ext_r, ext_l, channels, index):
         return ext_r
     if index == 1:
         return ext_l
-    if index == 2:
+    if index < 2 + N_STATE:
+        return X[index - 2]
+    if index == 2 + N_STATE:
         return tau_r
-    if index == 3:
+    if index == 3 + N_STATE:
         return tau_l
-    if index < 4 + N_STATE:
-        return X[index - 4]
     return tuple_get(channels, index - 4 - N_STATE)
 
 

@@ -304,7 +304,7 @@ def run_group(W, shared, lanes, recording, out):
     (0: no traces), accumulate metrics (bool), metrics configuration, and the trace arrays
     X (LANES, rows, 7), τ (LANES, rows, 2), τ_ext (LANES, rows, 2), channels (LANES, rows,
     N_CH)), ``out`` = (samples simulated (LANES,), bad signal (LANES,; −1: none; else its index
-    in ``first_bad``'s order: inputs, torques, states, channels), the bad signal's value (LANES,), final state (LANES, 7), metrics
+    in ``first_bad``'s order: inputs, state, torques, channels), the bad signal's value (LANES,), final state (LANES, 7), metrics
     (LANES, N_METRICS)). The loop allocates nothing (compiled without reference counting).
     """
     T, substeps, n_steps, ref_kind, refp, matched = shared

@@ -98,7 +98,7 @@ class BatchResult:
 
     @property
     def diverged(self) -> np.ndarray:
-        """Boolean mask of runs that stopped on a NaN, an Inf or a state beyond 1e10."""
+        """Runs that stopped on a NaN, an Inf, a torque beyond 1e6 N m or a state beyond 1e10."""
         return self.bad_signal >= 0
 
     def metric(self, name: str) -> np.ndarray:

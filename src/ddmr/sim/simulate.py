@@ -14,9 +14,9 @@ __all__ = ["simulate", "simulate_inputs", "signal_name", "checked_signals"]
 
 
 def checked_signals(channel_names: tuple[str, ...]) -> tuple[str, ...]:
-    """The signals of the divergence check in its order (external torques, applied torques,
-    states, channels: ``ddmr.kernel.checks.first_bad``)."""
-    return TORQUE_NAMES[2:] + TORQUE_NAMES[:2] + STATE_NAMES + tuple(channel_names)
+    """The signals of the divergence check in its order (external torques, states, applied
+    torques, channels: ``ddmr.kernel.checks.first_bad``)."""
+    return TORQUE_NAMES[2:] + STATE_NAMES + TORQUE_NAMES[:2] + tuple(channel_names)
 
 
 def signal_name(index: int, channel_names: tuple[str, ...]) -> str:
@@ -34,7 +34,7 @@ def simulate(scenario: Scenario, *, seed: int | np.random.SeedSequence | None = 
     metrics only); ``thresholds`` (position [m], heading [rad], sliding band [rad/s]) are those
     the loop's metrics use when the traces are not kept in full. A run that produces a NaN or an
     Inf, a wheel torque beyond 1e6 N m or a state beyond 1e10 stops there (the first such
-    signal in the order inputs, torques, states, channels names the cause); its result has
+    signal in the causal order inputs, state, torques, channels names the cause); its result has
     ``divergence`` set and keeps the partial traces, or ``SimulationDiverged`` is raised if
     asked.
     """

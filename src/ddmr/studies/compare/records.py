@@ -2,7 +2,7 @@
 ranked values, and the ``ok`` / ``lost`` / ``diverged`` status), and the ``Comparison`` holding
 them with the per-scenario best marks.
 
-A run is ``diverged`` when the kernel stopped it (NaN/Inf or a state beyond 1e10), and ``lost``
+A run is ``diverged`` when the kernel stopped it (NaN/Inf, a torque beyond 1e6 N m or a state beyond 1e10), and ``lost``
 when it finished but its final or its RMS position error exceeds
 ``min(lost_tol, max(initial position error, LOST_FLOOR))``. Within each scenario, the best value
 of a ranked column is the minimum over the ``ok`` runs that have one; values within the column's
