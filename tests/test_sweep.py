@@ -128,6 +128,16 @@ def test_dask_local_cluster_gives_the_local_table(scenario, tmp_path):
     assert local.equals(pq.read_table(tmp_path / "addr" / "runs.parquet"))
 
 
+def test_scheduler_local_starts_a_loopback_cluster_with_the_local_table(scenario, tmp_path):
+    plan = _plan(scenario, runs=2)
+    run_sweep(plan, tmp_path / "local", workers=1, progress=False, figures=False)
+    run_sweep(plan, tmp_path / "cluster", workers=1, scheduler="local", progress=False,
+              figures=False)
+    local = pq.read_table(tmp_path / "local" / "runs.parquet")
+    assert local.num_rows == 4 and local.equals(pq.read_table(tmp_path / "cluster" /
+                                                              "runs.parquet"))
+
+
 def test_refuses_different_parameters(scenario, tmp_path):
     run_sweep(_plan(scenario, runs=2), tmp_path / "s", workers=1, progress=False,
               figures=False)
@@ -140,6 +150,58 @@ def test_refuses_different_parameters(scenario, tmp_path):
     again = run_sweep(_plan(scenario, runs=2), tmp_path / "s", workers=1, progress=False,
                       figures=False)
     assert again.computed == [] and again.reused == [0]
+
+
+def test_resume_removes_temporary_files_of_killed_writers(scenario, tmp_path):
+    out = tmp_path / "s"
+    first = run_sweep(_plan(scenario, runs=2), out, workers=1, progress=False)
+    # what a kill leaves: a chunk being written, the final merge, the summary, a figure
+    stale = [out / "chunks" / ".chunk-00001.k3_x9abc.tmp.parquet",
+             out / ".runs.a1b2c3d4.tmp.parquet", out / ".summary.zz_9y8x7.tmp.md", out / ".final_errors.q1w2e3r4.tmp.png",
+             out / ".sweep.m5n6b7v8.tmp.json"]
+    kept = [out / "notes.txt", out / ".runs.parquet.bak", out / "chunks" / ".chunk-notes.txt"]
+    for path in stale + kept:
+        path.write_bytes(b"partial")
+    again = run_sweep(_plan(scenario, runs=2), out, workers=1, progress=False)
+    assert again.computed == [] and again.reused == first.computed
+    assert [p.name for p in stale if p.exists()] == []
+    assert [p.name for p in kept if p.exists()] == [p.name for p in kept]
+    assert pq.read_table(out / "runs.parquet").num_rows == 4
+
+
+def test_sweep_files_reach_the_disk_before_and_after_the_rename(scenario, tmp_path,
+                                                               monkeypatch):
+    import stat
+
+    from ddmr.studies.sweep import store
+
+    table = pq.read_table(_one_chunk(scenario, tmp_path))
+    events = []
+    real_fsync, real_replace = os.fsync, os.replace
+
+    def fsync(fd):
+        kind = "dir" if stat.S_ISDIR(os.fstat(fd).st_mode) else "file"
+        events.append(("fsync", kind, os.readlink(f"/proc/self/fd/{fd}")))
+        return real_fsync(fd)
+
+    def replace(src, dst):
+        events.append(("replace", str(src), str(dst)))
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    monkeypatch.setattr(os, "replace", replace)
+    store.write_chunk(tmp_path, 3, table)
+    target = str(store.chunk_path(tmp_path, 3))
+    (_, _, tmp), (_, src, dst), (_, kind, directory) = events
+    assert (tmp, src, dst, kind, directory) == (src, src, target, "dir", str(tmp_path / "chunks"))
+    assert events[0][1] == "file" and os.path.basename(tmp).startswith(".chunk-00003.")
+
+
+def _one_chunk(scenario, tmp_path):
+    out = tmp_path / "one"
+    run_sweep(_plan(scenario, runs=1, grid=[]), out, workers=1, progress=False, figures=False)
+    (tmp_path / "chunks").mkdir()
+    return out / "chunks" / "chunk-00000.parquet"
 
 
 def test_resume_after_kill_computes_missing_chunks_only(tmp_path):

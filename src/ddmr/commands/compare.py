@@ -5,7 +5,8 @@
 
 Writes ``comparison.csv``, ``comparison.md``, ``comparison.json`` and overlay figures under
 ``DIR/figures/<scenario>/`` (see ``ddmr.studies.compare`` and docs/compare.md). Unknown
-names: one ``error:`` line, exit status 2. Runs that diverge are recorded, not fatal.
+names: one ``error:`` line, exit status 2. Runs that diverge are recorded, not fatal. Ctrl-C
+stops the workers: one line, exit status 130.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import Annotated
 
 import typer
 
+from ddmr.commands.interrupt import exit_on_interrupt
 from ddmr.errors import UserError, exit_on_user_error
 
 __all__ = ["register", "compare_command", "PRESETS"]
@@ -24,6 +26,7 @@ __all__ = ["register", "compare_command", "PRESETS"]
 PRESETS = ("thesis",)
 
 
+@exit_on_interrupt("the workers are stopped; rerun the same command to compare again")
 @exit_on_user_error
 def compare_command(
     preset: Annotated[str | None, typer.Argument(

@@ -1,7 +1,8 @@
 """`ddmr reproduce TARGET [--out DIR]`: rerun a publication's experiments and report on them.
 
 The only target is ``thesis`` (chapter 5 of the thesis the package follows). A user mistake
-(unknown target, an output path that cannot be written) prints one line and exits 2.
+(unknown target, an output path that cannot be written) prints one line and exits 2; Ctrl-C
+prints one line and exits 130.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from pathlib import Path
 
 import typer
 
+from ddmr.commands.interrupt import exit_on_interrupt
 from ddmr.errors import EXIT_USAGE, UserError
 
 TARGETS = {"thesis": "thesis chapter 5: Figs 5.2-5.7, 5.9-5.22 and the claims made about them"}
@@ -22,6 +24,7 @@ def _check_out(out: Path) -> None:
         raise UserError(f"--out {out}: exists and is not a directory")
 
 
+@exit_on_interrupt("rerun the same command to reproduce again")
 def reproduce_cmd(
         target: str = typer.Argument(..., help="What to reproduce: " + ", ".join(TARGETS)),
         out: Path | None = typer.Option(None, "--out", help="Output directory "

@@ -4,6 +4,7 @@
     ddmr sweep thesis-circle --grid robot.m_c=5,6,7 --runs 100 --seed 0 --out sweeps/b
     ddmr sweep thesis-circle --runs 10000 --seed 0 --scheduler tcp://host:8786 --out sweeps/c
 
+Ctrl-C stops the workers and prints how many runs are on disk (exit status 130).
 Writes DIR/sweep.json (the parameters), DIR/chunks/chunk-NNNNN.parquet (as chunks finish),
 DIR/runs.parquet (one row per run, sorted by run id), DIR/summary.md and figures. Started again
 with the same command it computes only the missing chunks. See docs/sweeps.md.
@@ -16,6 +17,7 @@ from typing import Annotated
 
 import typer
 
+from ddmr.commands.interrupt import exit_on_interrupt
 from ddmr.errors import UserError, exit_on_user_error
 
 __all__ = ["register", "sweep_command"]
@@ -26,6 +28,7 @@ _OPTIONS = {"runs": "--runs", "seed": "--seed", "vary": "--vary", "grid": "--gri
             "workers": "--workers", "scheduler": "--scheduler"}
 
 
+@exit_on_interrupt("rerun the same command to resume")
 @exit_on_user_error
 def sweep_command(
     scenario: Annotated[str, typer.Argument(
@@ -49,7 +52,8 @@ def sweep_command(
         "--workers", "-w", help="Local worker processes (default: all cores).")] = None,
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", metavar="ADDRESS",
-        help="Dask scheduler (tcp://host:port): run the chunks on that cluster.")] = None,
+        help="Dask scheduler (tcp://host:port): run the chunks on that cluster; 'local': "
+             "start one of --workers processes here, listening on 127.0.0.1 only.")] = None,
     chunk_size: Annotated[int, typer.Option(
         "--chunk-size", help="Runs per chunk file (the unit of resuming).")] = 256,
     mode: Annotated[str, typer.Option(

@@ -1,19 +1,19 @@
 """Running a comparison: every controller on every scenario, one scenario per task, in this
-process or in a pool of worker processes (forked after the compiled kernels are loaded)."""
+process or in a pool of worker processes (forked after the compiled kernels are loaded; they die
+with this process, and Ctrl-C kills them: ``ddmr.studies.processes``)."""
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import time
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 from ddmr.config.schema import Scenario
 from ddmr.errors import UserError
 from ddmr.paths import safe_name
+from ddmr.studies.processes import worker_pool
 
 from .figures import MAX_FIGURE_LINES, shown_controllers, write_figures
 from .plan import resolve_controllers, resolve_scenario, unique_names, with_controller
@@ -40,12 +40,6 @@ def _scenario_task(args: tuple) -> tuple[list[RunRecord], dict[str, str]]:
     return records, figures
 
 
-def _pool_context():
-    methods = multiprocessing.get_all_start_methods()
-    # fork shares the parent's already-compiled numba kernels; elsewhere spawn
-    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-
-
 def _warm_up(scenario: Scenario, config: Any) -> None:
     """Load the compiled kernels once in the parent so that forked workers inherit them."""
     from ddmr.analysis.metrics import compute_metrics
@@ -65,7 +59,7 @@ def _run_tasks(tasks: list[tuple], jobs: int | None
         return [_scenario_task(t) for t in tasks]
     scenario, controllers = tasks[0][:2]
     _warm_up(scenario, next(iter(controllers.values())))
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=_pool_context()) as pool:
+    with worker_pool(jobs) as pool:
         return list(pool.map(_scenario_task, tasks))
 
 

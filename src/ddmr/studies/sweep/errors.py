@@ -1,4 +1,4 @@
-"""The errors of a sweep: a parameter it cannot use, a directory holding another sweep.
+"""The errors of a sweep: a parameter it cannot use, a directory holding another sweep, Ctrl-C.
 
 Messages name parameters as the Python API does (``chunk_size: must be at least 1, got 0``).
 A front end that spells them otherwise rewords a message with ``worded``: the CLI passes
@@ -12,7 +12,7 @@ from typing import Any
 
 from ddmr.errors import ScenarioError
 
-__all__ = ["SweepError", "SweepMismatch"]
+__all__ = ["SweepError", "SweepMismatch", "SweepInterrupted"]
 
 
 class SweepError(ScenarioError):
@@ -61,3 +61,17 @@ class SweepMismatch(SweepError):
         where = f"another {names['out']}" if "out" in names else "another directory"
         return (f"{self.out} holds a different sweep ({what}); use {where} or the recorded "
                 f"parameters")
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a sweep after ``runs_done`` of its ``n_runs`` runs were on disk; its
+    message is the one line the CLI prints. A ``KeyboardInterrupt``, so that code catching
+    that still sees it."""
+
+    def __init__(self, runs_done: int, n_runs: int) -> None:
+        self.runs_done, self.n_runs = runs_done, n_runs
+        super().__init__(f"interrupted after {runs_done} of {n_runs} runs; rerun the same "
+                         f"command to resume")
+
+    def __reduce__(self):
+        return (type(self), (self.runs_done, self.n_runs))

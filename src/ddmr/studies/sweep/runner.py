@@ -9,7 +9,7 @@ written here as chunks arrive (``ddmr.studies.sweep.store``).
 from __future__ import annotations
 
 import concurrent.futures as cf
-import multiprocessing
+import contextlib
 import threading
 import os
 from collections.abc import Callable, Iterator, Sequence
@@ -19,10 +19,12 @@ from typing import Any
 
 import numpy as np
 
+from ddmr.studies.processes import worker_pool
 from ddmr.studies.sweep import store
-from ddmr.studies.sweep.errors import SweepError
+from ddmr.studies.sweep.cluster import dask_client
+from ddmr.studies.sweep.errors import SweepError, SweepInterrupted
 from ddmr.studies.sweep.plan import SweepPlan, validate_plan
-from ddmr.studies.sweep.summary import write_summary
+from ddmr.studies.sweep.summary import FIGURE_FILES, write_summary
 
 __all__ = ["SweepOutcome", "chunk_columns", "chunk_table", "compute_chunk", "run_sweep"]
 
@@ -100,39 +102,25 @@ def _load_loop(plan: SweepPlan) -> None:
     simulate_batch(one_step, MIN_LANE_RUNS, mode=plan.mode, workers=1)
 
 
-def _pool_context():
-    """fork where the platform has it: the workers then start with this process's modules and
-    its compiled loop already loaded (``_load_loop``); spawn elsewhere."""
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-
-
 def _iter_local(plan: SweepPlan, todo: Sequence[int], workers: int) -> Iterator[tuple[int, Any]]:
     if workers == 1 or len(todo) <= 1:
         for c in todo:
             yield c, compute_chunk(plan, c, workers=workers)
         return
     _load_loop(plan)
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context()) as pool:
+    # workers fork with the loop loaded; they die with this process (ddmr.studies.processes)
+    with worker_pool(workers) as pool:
         pending = {pool.submit(_serial_chunk, plan, c): c for c in todo}
         _after_fork()
-        try:
-            for fut in cf.as_completed(pending):
-                yield pending[fut], chunk_table(plan, fut.result())
-        finally:
-            for fut in pending:
-                fut.cancel()
+        for fut in cf.as_completed(pending):
+            yield pending[fut], chunk_table(plan, fut.result())
 
 
-def _iter_dask(plan: SweepPlan, todo: Sequence[int], scheduler: Any) -> Iterator[tuple[int, Any]]:
-    from dask.distributed import Client, as_completed
+def _iter_dask(plan: SweepPlan, todo: Sequence[int], scheduler: Any,
+               workers: int) -> Iterator[tuple[int, Any]]:
+    from dask.distributed import as_completed
 
-    try:
-        client = scheduler if isinstance(scheduler, Client) else Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise SweepError("scheduler", f"cannot connect to {scheduler}: {exc}") from None
-    own = client is not scheduler
-    try:
+    with dask_client(scheduler, workers) as client:
         plan_future = client.scatter(plan, broadcast=True)
         # ``workers`` is also a keyword of Client.submit (placement): _serial_chunk sets ours
         futures = [client.submit(_serial_chunk, plan_future, c, pure=False,
@@ -141,9 +129,6 @@ def _iter_dask(plan: SweepPlan, todo: Sequence[int], scheduler: Any) -> Iterator
         index = {f.key: c for f, c in zip(futures, todo)}
         for fut in as_completed(futures):
             yield index[fut.key], chunk_table(plan, fut.result())
-    finally:
-        if own:
-            client.close()
 
 
 def _after_fork() -> None:
@@ -189,13 +174,14 @@ def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | 
     """Run (or finish) ``plan`` into directory ``out``; returns a ``SweepOutcome``.
 
     ``workers``: local processes (default: all cores; 1 computes in this process).
-    ``scheduler``: a Dask scheduler address (``tcp://…``) or a ``dask.distributed.Client``;
-    chunks then run on the cluster and are written here as they arrive. ``on_chunk`` is called
-    with each chunk index after its file is written. ``SweepError`` (a ``ScenarioError``) on a
-    parameter it cannot use or a directory that holds another sweep.
+    ``scheduler``: a Dask scheduler address (``tcp://…``), a ``dask.distributed.Client``, or
+    ``"local"`` (a cluster of ``workers`` processes on this machine, listening on 127.0.0.1
+    only: ``ddmr.studies.sweep.cluster``); chunks then run on the cluster and are written here
+    as they arrive. ``on_chunk`` is called with each chunk index after its file is written.
+    ``SweepError`` (a ``ScenarioError``) on a parameter it cannot use or a directory that holds
+    another sweep; ``SweepInterrupted`` (a ``KeyboardInterrupt``) on Ctrl-C, once the workers
+    are gone, with the number of runs on disk.
     """
-    from tqdm import tqdm
-
     if out is None or not str(out).strip():
         raise SweepError("out", "the sweep directory is required")
     if isinstance(scheduler, str) and not scheduler.strip():
@@ -203,30 +189,43 @@ def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | 
     out = Path(out)
     n_workers = _resolve_workers(workers)
     validate_plan(plan)
-    store.prepare(out, plan)
+    store.prepare(out, plan, store.OWN_FILES + FIGURE_FILES)
     done = store.finished_chunks(out, plan.n_chunks)
-    todo = [c for c in range(plan.n_chunks) if c not in done]
     outcome = SweepOutcome(out=out, n_runs=plan.n_runs, n_chunks=plan.n_chunks,
                            reused=sorted(done))
-    runs_done = sum(len(plan.chunk_runs(c)) for c in done)
-    tables: dict[int, Any] = {}  # the chunks computed now, kept for the merge
+    todo = [c for c in range(plan.n_chunks) if c not in done]
+    try:
+        source = (_iter_dask(plan, todo, scheduler, n_workers) if scheduler is not None and todo
+                  else _iter_local(plan, todo, n_workers))
+        tables = _write_chunks(plan, outcome, source, progress, on_chunk)
+        table = store.merge(out, plan, tables)
+        outcome.diverged = int(sum(table.column("diverged").to_pylist()))
+        outcome.files = [out / "runs.parquet", out / "sweep.json"]
+        outcome.files += write_summary(out, plan, table, figures=figures)
+    except KeyboardInterrupt:
+        on_disk = store.finished_chunks(out, plan.n_chunks)
+        raise SweepInterrupted(sum(len(plan.chunk_runs(c)) for c in on_disk),
+                               plan.n_runs) from None
+    return outcome
+
+
+def _write_chunks(plan: SweepPlan, outcome: SweepOutcome, source: Iterator[tuple[int, Any]],
+                  progress: bool, on_chunk: Callable[[int], None] | None) -> dict[int, Any]:
+    """Write each chunk ``source`` yields; returns their tables (kept for the merge)."""
+    from tqdm import tqdm
+
+    tables: dict[int, Any] = {}
+    runs_done = sum(len(plan.chunk_runs(c)) for c in outcome.reused)
     bar = tqdm(total=plan.n_runs, initial=runs_done, unit="run", disable=not progress,
                desc=f"sweep {plan.scenario.name}", dynamic_ncols=True)
-    try:
-        if todo:
-            source = (_iter_dask(plan, todo, scheduler) if scheduler is not None
-                      else _iter_local(plan, todo, n_workers))
-            for chunk, table in source:
-                store.write_chunk(out, chunk, table)
-                tables[chunk] = table
-                outcome.computed.append(chunk)
-                bar.update(table.num_rows)
-                if on_chunk is not None:
-                    on_chunk(chunk)
-    finally:
-        bar.close()
-    table = store.merge(out, plan, tables)
-    outcome.diverged = int(sum(table.column("diverged").to_pylist()))
-    outcome.files = [out / "runs.parquet", out / "sweep.json"]
-    outcome.files += write_summary(out, plan, table, figures=figures)
-    return outcome
+    # closing: an exception here (Ctrl-C while a chunk is written) stops the workers now,
+    # not when the traceback that holds the generator is freed
+    with bar, contextlib.closing(source) as chunks:
+        for chunk, table in chunks:
+            store.write_chunk(outcome.out, chunk, table)
+            tables[chunk] = table
+            outcome.computed.append(chunk)
+            bar.update(table.num_rows)
+            if on_chunk is not None:
+                on_chunk(chunk)
+    return tables

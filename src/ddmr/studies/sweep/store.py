@@ -4,13 +4,20 @@
 match them exactly (``prepare``). Each finished chunk is ``DIR/chunks/chunk-NNNNN.parquet``,
 written to a temporary file and renamed, so a chunk file that exists is complete. When every
 chunk exists they are merged, sorted by run id, into ``DIR/runs.parquet`` (``merge``).
+
+Every file is written to a hidden temporary sibling (``.NAME.XXXXXXXX.tmp.EXT``), flushed to
+disk (``fsync``), renamed, and the rename flushed too (``durable_path``): after a crash or a
+kill a file is complete or absent. A killed writer's temporary files are removed when the
+sweep is started again (``remove_stale``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -20,14 +27,71 @@ from ddmr.studies.sweep.errors import SweepError, SweepMismatch
 from ddmr.studies.sweep.plan import SweepPlan
 
 __all__ = ["FORMAT_VERSION", "record", "table_schema", "chunk_path", "finished_chunks",
-           "prepare", "write_chunk", "merge", "read_runs"]
+           "prepare", "write_chunk", "merge", "read_runs", "durable_path", "remove_stale",
+           "OWN_FILES"]
 
 FORMAT_VERSION = 1
 _CHUNK_RE = re.compile(r"^chunk-(\d{5,})\.parquet$")
+# the files of a sweep's directory other than its chunks and figures (``summary`` adds those)
+OWN_FILES = ("sweep.json", "runs.parquet", "summary.md")
 # the record's keys in the order a difference is reported, with the parameter each one is
 _RECORD_PARAMS = {"scenario": "scenario", "runs_per_point": "runs", "seed": "seed",
                   "vary": "vary", "grid": "grid", "chunk_size": "chunk_size", "mode": "mode",
                   "format": "format", "n_runs": "n_runs"}
+
+
+@contextlib.contextmanager
+def durable_path(path: Path) -> Iterator[Path]:
+    """``ddmr.sim.files.atomic_path`` whose file, then directory entry, reach the disk
+    (``fsync``) before and after the rename: a crash never leaves a renamed empty file."""
+    from ddmr.sim.files import atomic_path
+
+    with atomic_path(path) as tmp:
+        yield tmp
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(directory: Path) -> None:
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:  # a platform without directory handles (Windows)
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _temporary_name(name: str, stem: str | None = None) -> re.Pattern:
+    """The names ``atomic_path`` gives the temporary files of ``name`` (``stem``: a regular
+    expression matching the stems of several names instead of ``name``'s own)."""
+    own, dot, ext = name.rpartition(".")
+    stem = re.escape(own) if stem is None else stem
+    return re.compile(rf"^\.{stem}\.[A-Za-z0-9_]+\.tmp{re.escape(dot + ext)}$")
+
+
+_CHUNK_TMP = _temporary_name("chunk.parquet", stem=r"chunk-\d{5,}")
+
+
+def remove_stale(directory: Path, names: Iterable[str] = (),
+                 patterns: Iterable[re.Pattern] = ()) -> list[Path]:
+    """Remove the temporary files a killed writer of ``directory/NAME`` (each of ``names``)
+    left behind, and the files whose names match one of ``patterns``; returns them."""
+    patterns = [*patterns, *(_temporary_name(n) for n in names)]
+    removed = []
+    with contextlib.suppress(FileNotFoundError, NotADirectoryError):
+        for path in directory.iterdir():
+            if any(p.match(path.name) for p in patterns) and path.is_file():
+                path.unlink(missing_ok=True)
+                removed.append(path)
+    return removed
 
 
 def record(plan: SweepPlan) -> dict[str, Any]:
@@ -88,11 +152,10 @@ def _check_record(out: Path, old: dict[str, Any], new: dict[str, Any]) -> None:
         raise SweepMismatch(out, None)
 
 
-def prepare(out: Path, plan: SweepPlan) -> None:
+def prepare(out: Path, plan: SweepPlan, own_files: Iterable[str] = OWN_FILES) -> None:
     """Make ``out`` ready for ``plan``: create it and record the plan, or check that its record
-    is this plan's (``SweepMismatch`` if not); remove temporary files of a killed writer."""
-    from ddmr.sim.files import atomic_write_text
-
+    is this plan's (``SweepMismatch`` if not); then remove the temporary files a killed writer
+    left of the chunks and of ``own_files`` (the merged table, the summary, its figures)."""
     try:
         (out / "chunks").mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError):
@@ -112,19 +175,18 @@ def prepare(out: Path, plan: SweepPlan) -> None:
         if finished_chunks(out):
             raise SweepError(None, f"{out}/chunks holds chunk files but no sweep.json; "
                                    f"refusing to mix")
-        atomic_write_text(meta, json.dumps(new, indent=2) + "\n")
+        with durable_path(meta) as tmp:
+            tmp.write_text(json.dumps(new, indent=2) + "\n", encoding="utf-8")
     # leftovers of a killed writer are never complete files
-    for path in (out / "chunks").glob(".chunk-*"):
-        path.unlink(missing_ok=True)
+    remove_stale(out / "chunks", patterns=[_CHUNK_TMP])
+    remove_stale(out, own_files)
 
 
 def write_chunk(out: Path, chunk: int, table) -> None:
     """Write chunk ``chunk``'s table (atomically: the file appears complete or not at all)."""
     import pyarrow.parquet as pq
 
-    from ddmr.sim.files import atomic_path
-
-    with atomic_path(chunk_path(out, chunk)) as tmp:
+    with durable_path(chunk_path(out, chunk)) as tmp:
         pq.write_table(table, tmp)
 
 
@@ -133,8 +195,6 @@ def merge(out: Path, plan: SweepPlan, computed: dict[int, Any] | None = None):
     ``computed``: the tables of chunks this process has just written (not read back)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
-
-    from ddmr.sim.files import atomic_path
 
     schema = table_schema(plan)
     tables = []
@@ -157,7 +217,7 @@ def merge(out: Path, plan: SweepPlan, computed: dict[int, Any] | None = None):
     if ids.shape[0] != plan.n_runs or not np.array_equal(ids, np.arange(plan.n_runs)):
         raise SweepError(None, f"{out}/chunks does not hold runs 0…{plan.n_runs - 1} exactly; "
                                f"delete the directory and start over")
-    with atomic_path(out / "runs.parquet") as tmp:
+    with durable_path(out / "runs.parquet") as tmp:
         pq.write_table(table, tmp)
     return table
 

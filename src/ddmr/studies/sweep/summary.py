@@ -14,8 +14,9 @@ import numpy as np
 
 from ddmr.analysis.fmt import number
 from ddmr.studies.sweep.plan import SweepPlan
+from ddmr.studies.sweep.store import durable_path
 
-__all__ = ["write_summary", "SUMMARY_METRICS"]
+__all__ = ["write_summary", "SUMMARY_METRICS", "FIGURE_FILES"]
 
 SUMMARY_METRICS = ("final_position_error", "final_heading_error", "rms_position_error",
                    "time_position_within", "peak_tau_r_after_first", "energy", "guard_count")
@@ -26,6 +27,7 @@ _FIGURES = (("final_errors.png", "final_position_error", "final position error [
             ("convergence_time.png", "time_position_within",
              "time to enter and stay within the position tolerance [s]",
              "Convergence-time histogram"))
+FIGURE_FILES = tuple(spec[0] for spec in _FIGURES)
 
 
 def _cell(x: Any) -> str:
@@ -78,8 +80,6 @@ def write_summary(out: Path, plan: SweepPlan, table, *, figures: bool = True,
                   worst: int = 10) -> list[Path]:
     """Write ``summary.md`` (statistics, worst runs with their inputs) and, with ``figures``,
     ``final_errors.png`` and ``convergence_time.png``; returns the paths written."""
-    from ddmr.sim.files import atomic_write_text
-
     df = table.to_pandas()
     lines = _header(plan, int(df["diverged"].sum()))
     lines += ["", *_metric_table(df), "", *_worst_runs(df, plan.input_keys, worst)]
@@ -92,7 +92,8 @@ def write_summary(out: Path, plan: SweepPlan, table, *, figures: bool = True,
             if path is not None:
                 written.append(path)
     path = out / "summary.md"
-    atomic_write_text(path, "\n".join(lines) + "\n")
+    with durable_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return [path, *written]
 
 
@@ -104,8 +105,6 @@ def _histogram(out: Path, df, name: str, col: str, xlabel: str,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ddmr.sim.files import atomic_path
 
     values = df[col].to_numpy(dtype=float)
     ok = values[np.isfinite(values)]
@@ -127,7 +126,7 @@ def _histogram(out: Path, df, name: str, col: str, xlabel: str,
         ax.set_title(title + (f" ({never} runs never/undefined)" if never else ""))
         fig.tight_layout()
         path = out / name
-        with atomic_path(path) as tmp:
+        with durable_path(path) as tmp:
             fig.savefig(tmp, format="png")
     finally:
         plt.close(fig)
