@@ -221,3 +221,24 @@ def test_local_cluster_listens_on_loopback_only():
     assert address.startswith("tcp://127.0.0.1:") and "127.0.0.1" in dashboard
     assert len(sockets) >= 3  # the scheduler, its HTTP server, the worker (and its nanny)
     assert {ip for _, ip, _ in sockets} == {"127.0.0.1"}
+
+
+def test_ctrl_c_on_reproduce_is_one_line_and_exits_130(tmp_path):
+    out = tmp_path / "r"
+    proc = subprocess.Popen([*DDMR, "reproduce", "thesis", "--out", str(out)],
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not out.is_dir() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)  # the directory appears once the experiments begin
+        time.sleep(0.5)
+        assert proc.poll() is None
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130
+    assert err.splitlines() == ["interrupted; rerun the same command to reproduce again"]
