@@ -42,8 +42,13 @@ def written(tmp_path_factory):
     comp = cmp.run_comparison(_configs(), _scenarios(), figure_dir=out / "figures", jobs=2)
     paths = cmp.write_comparison(comp, out, command="test")
     with open(out / "comparison.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
+        rows = _unitless(csv.DictReader(f))
     return comp, out, paths, rows
+
+
+def _unitless(rows) -> list[dict[str, str]]:
+    """The rows keyed by column name without its ``[unit]``."""
+    return [{k.split(" [")[0]: v for k, v in row.items()} for row in rows]
 
 
 def _num(text: str) -> float | None:
@@ -72,8 +77,7 @@ def test_csv_values_equal_direct_simulation(written):
     configs = _configs()
     for row in rows:
         # independent recomputation: the registry's documented way to swap a controller in
-        sc = scenarios[row["scenario"]].model_copy(
-            update={"controller": configs[row["controller"]]})
+        sc = scenarios[row["scenario"]].with_overrides(controller=configs[row["controller"]])
         result = simulate(sc)
         m = compute_metrics(result)
         assert row["status"] == "ok" and not result.diverged
@@ -300,7 +304,13 @@ def test_cli_runs_and_writes(tmp_path):
     proc = _cli("compare", "--controllers", "thesis,kanayama+pid", "--scenario", "thesis-circle",
                 "--set", "sim.t_final=1.0", "--out", str(out), "--no-figures", "--jobs", "1")
     assert proc.returncode == 0, proc.stderr
-    rows = list(csv.DictReader(open(out / "comparison.csv", newline="")))
+    with open(out / "comparison.csv", newline="") as f:
+        header = f.readline().rstrip("\n").split(",")
+    assert header[:5] == ["scenario", "controller", "status", "divergence_time [s]",
+                          "divergence_signal"]
+    assert {"rms_position_error [m]", "peak_tau [N m]", "duration [s]", "n_samples [1]",
+            "guard_count [1]", "energy [J]"} <= set(header) and header[-1] == "best"
+    rows = _unitless(csv.DictReader(open(out / "comparison.csv", newline="")))
     assert [r["controller"] for r in rows] == ["thesis", "kanayama+pid"]
     assert all(_num(r["duration"]) == 1.0 for r in rows)
     data = json.loads((out / "comparison.json").read_text())

@@ -21,7 +21,8 @@ from ddmr.config.schema import Scenario
 
 __all__ = ["builtin_names", "builtin_description", "load_scenario", "load_scenario_text",
            "parse_override", "parse_literal", "apply_overrides", "scenario_to_toml", "scenario_to_dict",
-           "set_dotted", "deep_copy", "describe_validation_error"]
+           "set_dotted", "deep_copy", "describe_validation_error", "override_list",
+           "override_scenario"]
 
 
 
@@ -82,10 +83,22 @@ def set_dotted(data: dict[str, Any], path: list[str], value: Any, label: str) ->
     node[path[-1]] = value
 
 
-def apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+def override_list(overrides: str | Iterable[str] | None) -> list[str]:
+    """``overrides`` as a list: one ``dotted.key=value`` string, an iterable of them, or None
+    (a lone string is one override, not its characters)."""
+    if overrides is None:
+        return []
+    items = [overrides] if isinstance(overrides, str) else list(overrides)
+    for item in items:
+        if not isinstance(item, str):
+            raise ScenarioError(f"override {item!r}: expected a 'dotted.key=value' string")
+    return items
+
+
+def apply_overrides(data: dict[str, Any], overrides: str | Iterable[str]) -> dict[str, Any]:
     """A copy of the scenario dict ``data`` with each ``dotted.key=value`` override applied."""
     out = deep_copy(data)
-    for item in overrides:
+    for item in override_list(overrides):
         path, value = parse_override(item)
         set_dotted(out, path, value, f"--set {item!r}")
     return out
@@ -184,7 +197,7 @@ def _validate(data: dict[str, Any], origin: str) -> Scenario:
         raise ScenarioError(describe_validation_error(exc, data, origin)) from None
 
 
-def load_scenario_text(text: str, overrides: Iterable[str] = (), *, origin: str = "<text>",
+def load_scenario_text(text: str, overrides: str | Iterable[str] = (), *, origin: str = "<text>",
                        default_name: str | None = None) -> Scenario:
     """Validate the TOML scenario ``text`` after applying ``--set`` style ``overrides``.
 
@@ -197,13 +210,14 @@ def load_scenario_text(text: str, overrides: Iterable[str] = (), *, origin: str 
     return _validate(apply_overrides(data, overrides), origin)
 
 
-def load_scenario(source: str | Path | Scenario, overrides: Iterable[str] = ()) -> Scenario:
+def load_scenario(source: str | Path | Scenario,
+                  overrides: str | Iterable[str] = ()) -> Scenario:
     """A validated scenario from a built-in name, a TOML file path, or ``"-"`` (stdin).
 
-    A file without a ``name`` is named after its stem. ``overrides`` are ``dotted.key=value``
-    strings applied before validation. Raises ``ScenarioError`` (a ``UserError``).
+    A file without a ``name`` is named after its stem. ``overrides`` (one ``dotted.key=value``
+    string or a list of them) are applied before validation. Raises ``ScenarioError`` (a ``UserError``).
     """
-    overrides = list(overrides)
+    overrides = override_list(overrides)
     if isinstance(source, Scenario):
         if not overrides:
             return source
@@ -226,6 +240,20 @@ def load_scenario(source: str | Path | Scenario, overrides: Iterable[str] = ()) 
         raise ScenarioError(f"{path}: no such file")
     raise ScenarioError(f"unknown scenario {str(source)!r}: not a file, and not a built-in "
                         f"({', '.join(builtin_names())})")
+
+
+def override_scenario(scenario: Scenario, overrides: str | Iterable[str] = (),
+                      fields: Mapping[str, Any] | None = None) -> Scenario:
+    """A validated copy of ``scenario`` with whole top-level ``fields`` replaced (models or
+    plain data) and then ``overrides`` applied (``Scenario.with_overrides``)."""
+    data = scenario_to_dict(scenario)
+    for key, value in (fields or {}).items():
+        if key not in Scenario.model_fields:
+            raise ScenarioError(f"{key}: not a scenario field (one of "
+                                f"{', '.join(Scenario.model_fields)})")
+        data[key] = (value.model_dump(mode="python", exclude_none=True)
+                     if hasattr(value, "model_dump") else value)
+    return _validate(apply_overrides(data, overrides), scenario.name)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ registry (``ddmr.config.registry``), so plug-in laws validate exactly like built
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator,
@@ -304,6 +305,15 @@ class Scenario(_Strict):
         check_feasible(REFERENCE_KINDS[ref.type], ref.as_vector(), self.sim.t_final,
                        name=ref.type, context=f" in scenario {self.name!r}")
         return self
+
+    def with_overrides(self, overrides: str | Iterable[str] = (), /, **fields: Any) -> Scenario:
+        """A validated copy: top-level ``fields`` replaced (``controller=ctrl``, models or
+        plain data), then ``overrides`` applied (one ``"dotted.key=value"`` string or a list,
+        as ``--set``). Raises ``ScenarioError`` naming the field, as loading a file does;
+        unlike pydantic's ``model_copy(update=…)``, which skips validation."""
+        from ddmr.config.loader import override_scenario
+
+        return override_scenario(self, overrides, fields)
 
     @property
     def controller_model(self) -> RobotParams:

@@ -30,6 +30,7 @@ from ddmr.errors import UserError
 from ddmr.kernel.model.dynamics import STATE_NAMES
 from ddmr.config.loader import load_scenario_text, scenario_to_toml
 from ddmr.sim.results import Divergence, SimResult
+from ddmr.sim.units import summary_units
 
 __all__ = ["atomic_path", "atomic_write_text", "git_commit", "provenance", "write_result_h5",
            "read_result_h5", "summary", "write_summary", "jsonable", "FORMAT_VERSION"]
@@ -240,7 +241,8 @@ def jsonable(value: Any) -> Any:
 
 def summary(result: SimResult, metrics: Mapping[str, Any],
             prov: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The contents of ``summary.json`` for ``result``."""
+    """The contents of ``summary.json`` for ``result``; ``units`` gives the unit of every
+    number, in a map of the same shape (``ddmr.sim.units.summary_units``)."""
     div = result.divergence
     return jsonable({
         "scenario": result.scenario.name,
@@ -254,6 +256,8 @@ def summary(result: SimResult, metrics: Mapping[str, Any],
             "signal": div.signal, "time": div.time, "value": div.value,
             "message": div.message()},
         "provenance": provenance(result) if prov is None else dict(prov),
+        "units": summary_units(metrics, None if div is None else
+                               result.signal_units().get(div.signal, "")),
     })
 
 

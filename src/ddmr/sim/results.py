@@ -164,6 +164,21 @@ class SimResult:
     def has(self, name: str) -> bool:
         return name in self.signal_units()
 
+    def to_pandas(self):
+        """The traces as a ``pandas.DataFrame``: one row per recorded sample on a float index
+        ``t`` [s], one column per trace of ``signal_units`` (``t`` aside), and the units in
+        ``df.attrs["units"]`` (column name -> unit, ``t`` included). Empty for a metrics-only
+        run. ``attrs`` survive copies and slices but not every pandas operation: keep the map
+        (``result.signal_units()``) where the units matter."""
+        import pandas as pd  # imported here: pandas takes a while to import
+
+        units = self.signal_units()
+        data = {name: np.asarray(self.signal(name), dtype=float) for name in units if name != "t"}
+        df = pd.DataFrame(data, index=pd.Index(np.asarray(self.t, dtype=float), name="t"))
+        df.attrs["units"] = units
+        df.attrs["scenario"] = self.scenario.name
+        return df
+
     def final_state(self) -> dict[str, float]:
         """The state at the last simulated sample, by name."""
         final = self.final if self.final is not None else np.full(len(STATE_NAMES), np.nan)

@@ -17,6 +17,7 @@ import tomli_w
 from ddmr._version import __version__
 from ddmr.analysis.fmt import number
 from ddmr.config import scenario_to_toml
+from ddmr.sim.units import metric_unit
 
 from .columns import COLUMN, COLUMNS, HEADLINE
 from .records import LOST_FLOOR, Comparison
@@ -51,12 +52,14 @@ def _csv_value(v: Any) -> str:
 
 def comparison_csv(comp: Comparison) -> str:
     """The flat table: one row per scenario × controller; ranked columns, then every other
-    scalar metric, then ``best`` (the ranked columns this row wins, ``;``-separated)."""
+    scalar metric, then ``best`` (the ranked columns this row wins, ``;``-separated). A numeric
+    column's header ends in its unit: ``rms_position_error [m]``, ``[1]`` when dimensionless."""
     raw = _raw_keys(comp)
     buf = _io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["scenario", "controller", "status", "divergence_time", "divergence_signal"]
-               + [c.key for c in COLUMNS] + raw + ["best"])
+    w.writerow(["scenario", "controller", "status", "divergence_time [s]", "divergence_signal"]
+               + [f"{c.key} [{c.unit}]" for c in COLUMNS]
+               + [f"{k} [{metric_unit(k) or '?'}]" for k in raw] + ["best"])
     for r in comp.runs:
         div = r.divergence
         w.writerow([r.scenario, r.controller, r.status,
