@@ -4,7 +4,10 @@
   attributes);
 * docs/controllers.md's gains tables are what the laws' declarations generate
   (``ddmr.config.laws.write_gains_tables``), and every built-in law has one;
-* nothing in the docs, README, sources or examples points at a path outside the repository.
+* nothing in the docs, README, sources, tests, benchmarks, examples or CI script points at a
+  path outside the repository (the thesis is cited by title, in docs/thesis.md);
+* the docs stand alone: the thesis's title, its errata and the tutorial are in docs/, and every
+  docs page is reachable from the README.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import importlib
 import importlib.util
 import pkgutil
 import re
+import sys
 from pathlib import Path
 
 import pytest
@@ -162,12 +166,13 @@ def test_every_builtin_law_has_a_gains_block():
     assert not missing, f"docs/controllers.md has no gains block for {missing}"
 
 
-_OUTSIDE = ("../", "DESIGN.md", "shared/")
+# spelled in parts so that this file, which is scanned too, does not match itself
+_OUTSIDE = (".." + "/", "DESIGN" + ".md", "shared" + "/")
 
 
 def _repository_text_files():
     files = list(MARKDOWN)
-    for top in ("src", "examples"):
+    for top in ("src", "examples", "tests", "benchmarks", ".ci"):
         for path in sorted((ROOT / top).rglob("*")):
             if not path.is_file() or "__pycache__" in path.parts \
                     or any(part.endswith(".egg-info") for part in path.parts):
@@ -188,3 +193,30 @@ def test_no_references_outside_the_repository():
                 if needle in line:
                     hits.append(f"{path.relative_to(ROOT)}:{number}: {needle!r}: {line.strip()}")
     assert not hits, "references to paths outside the repository:\n" + "\n".join(hits)
+
+
+def test_the_scan_catches_an_outside_reference(tmp_path, monkeypatch):
+    bad = tmp_path / "bad.md"
+    bad.write_text("see the notes in " + "DESIGN" + ".md and " + ".." + "/" + "shared" + "/x\n")
+    monkeypatch.setattr(sys.modules[__name__], "MARKDOWN", [bad])
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    with pytest.raises(AssertionError, match="references to paths outside"):
+        test_no_references_outside_the_repository()
+
+
+_THESIS_TITLE = ("Simulation of Motion Control of Differential Drive Mobile Robots Using a "
+                 "Global Fast Terminal Sliding Mode Controller with Quick Reaching law "
+                 "(GFTSMCQR)")
+
+
+def test_the_docs_stand_alone():
+    thesis = " ".join((ROOT / "docs" / "thesis.md").read_text(encoding="utf-8").split())
+    assert _THESIS_TITLE in thesis
+    for erratum in ("eq 3.10", "eq 3.53", "eq 4.12", "eq 4.24", "eqs 4.29-4.30", "Table 5.1"):
+        assert f"| {erratum} |" in thesis, erratum
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    unlinked = [p.name for p in DOCS if f"docs/{p.name}" not in readme
+                and not any(f"docs/{p.name}" in q.read_text(encoding="utf-8") or
+                            p.name in q.read_text(encoding="utf-8") for q in DOCS if q != p)]
+    assert not unlinked, f"docs pages nothing links to: {unlinked}"
+    assert "docs/tutorial.md" in readme and "docs/export.md" in readme
