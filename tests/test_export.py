@@ -229,6 +229,49 @@ def test_mcap_of_open_loop_run_has_no_reference_topics(tmp_path):
     assert [m.effort[0] for _, m in topics["/joint_states"]] == result.signal("tau_r").tolist()
 
 
+def test_mcap_reference_path_of_a_long_run_is_decimated(tmp_path, monkeypatch):
+    from ddmr.sim.export import rosbag
+
+    result = simulate(load_scenario("thesis-circle", ["sim.t_final=0.05"]))
+    monkeypatch.setattr(rosbag, "PATH_POSES", 10)
+    export_result(result, tmp_path / "p.mcap", "mcap")
+    _, topics, _ = _bag(tmp_path / "p.mcap")
+    (_, path), = topics["/reference_path"]
+    # 51 samples, at most 10 poses: every 6th sample
+    assert [p.pose.position.x for p in path.poses] == result.signal("x_d")[::6].tolist()
+    assert len(topics["/odom"]) == 51
+
+
+def test_diverged_run_exports_with_its_status(tmp_path):
+    import xarray as xr
+
+    result = simulate(load_scenario("open-loop-forward", [
+        "controller.torque_right=1e9", "controller.torque_left=1e9", "sim.t_final=1"]))
+    files.write_result_h5(tmp_path / "result.h5", result)
+    _export(tmp_path, "netcdf")
+    with xr.open_dataset(tmp_path / "result.nc") as ds:
+        assert ds.attrs["status"] == "diverged"
+        assert ds.attrs["divergence_signal"] == result.divergence.signal
+        assert ds.attrs["divergence_time"] == result.divergence.time
+        np.testing.assert_array_equal(ds["phi_r_dot"].to_numpy(), result.signal("phi_r_dot"))
+
+
+def test_result_h5_reads_as_the_docs_say(run_dir):
+    import h5py
+    import xarray as xr
+
+    run, result = run_dir
+    with h5py.File(run / "result.h5", "r") as f:
+        np.testing.assert_array_equal(f["traces/x"][()], result.signal("x"))
+        assert f["traces/x"].attrs["unit"] == "m"
+    ds = xr.open_dataset(run / "result.h5", group="traces", engine="h5netcdf",
+                         phony_dims="sort").swap_dims({"phony_dim_0": "t"})
+    with ds:
+        np.testing.assert_array_equal(ds["t"].to_numpy(), result.t)
+        np.testing.assert_array_equal(ds["s_l"].to_numpy(), result.signal("s_l"))
+        assert ds["tau_r"].attrs["unit"] == "N m"
+
+
 def test_same_run_gives_the_same_bytes(run_dir, tmp_path):
     _, result = run_dir
     _, attrs = files.read_result_h5(run_dir[0] / "result.h5")

@@ -10,7 +10,8 @@ Topics (frames ``odom`` → ``base_link``; stamps are the simulation time t [s] 
   angle φ [rad], speed φ̇ [rad/s] and applied torque τ [N m];
 * ``/cmd_vel`` (geometry_msgs/Twist): the outer law's command (v_c, ω_c), where reported;
 * ``/reference_path`` (nav_msgs/Path): one message at the first stamp holding the whole
-  reference (x_d, y_d, θ_d), where reported.
+  reference (x_d, y_d, θ_d), where reported; every k-th sample when there are more than
+  ``PATH_POSES``.
 
 The provenance goes into the file's ``ddmr`` metadata record.
 """
@@ -27,13 +28,14 @@ from ddmr.sim.results import SimResult
 
 from .msgdefs import schema_text
 
-__all__ = ["write_mcap", "TOPICS", "WHEEL_JOINTS"]
+__all__ = ["write_mcap", "TOPICS", "WHEEL_JOINTS", "PATH_POSES"]
 
 WHEEL_JOINTS = ("wheel_right_joint", "wheel_left_joint")
 TOPICS = {"/odom": "nav_msgs/Odometry", "/odom/estimate": "nav_msgs/Odometry",
           "/tf": "tf2_msgs/TFMessage", "/joint_states": "sensor_msgs/JointState",
           "/cmd_vel": "geometry_msgs/Twist", "/reference_path": "nav_msgs/Path"}
 _ZERO36 = [0.0] * 36
+PATH_POSES = 10_000  # at most this many poses in /reference_path (every k-th sample beyond)
 
 
 def _stamp(ns: int) -> dict[str, int]:
@@ -98,8 +100,10 @@ def _reference_path(result: SimResult, stamps: list[int]) -> dict[str, Any] | No
     ref = _columns(result, ("x_d", "y_d", "theta_d"))
     if ref is None:
         return None
-    poses = [{"header": {"stamp": _stamp(ns), "frame_id": "odom"},
-              "pose": _pose(ref[0][k], ref[1][k], ref[2][k])} for k, ns in enumerate(stamps)]
+    stride = -(-len(stamps) // PATH_POSES)  # ceil: viewers draw a path of 10,000 poses well
+    poses = [{"header": {"stamp": _stamp(stamps[k]), "frame_id": "odom"},
+              "pose": _pose(ref[0][k], ref[1][k], ref[2][k])}
+             for k in range(0, len(stamps), stride)]
     return {"header": {"stamp": _stamp(stamps[0]), "frame_id": "odom"}, "poses": poses}
 
 
