@@ -43,7 +43,9 @@ def _check_run_dir(out_dir, name, stdout):
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["scenario"] == name and summary["diverged"] is False
     assert list(summary["final_state"]) == list(STATE_NAMES)
-    assert sorted(p.name for p in out_dir.iterdir() if p.name.startswith(".")) == []
+    # no temporary files; the marker that says ddmr made the directory
+    assert sorted(p.name for p in out_dir.iterdir() if p.name.startswith(".")) == [
+        ".ddmr-output"]
 
 
 @pytest.mark.parametrize("name", builtin_names())

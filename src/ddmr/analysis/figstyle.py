@@ -17,7 +17,7 @@ from ddmr.sim.results import SimResult
 
 __all__ = ["STYLE", "SYMBOL", "MAX_LINE_POINTS", "envelope", "trace", "thin_path", "new_figure",
            "finish", "signal_label", "has", "is_closed_loop",
-           "titled", "unwrap_reference_heading", "need", "zoom_ylim"]
+           "titled", "plain_text", "unwrap_reference_heading", "need", "zoom_ylim"]
 
 # One look for every figure: actual signals solid, desired/reference dashed black, commanded
 # dash-dotted; right wheel blue, left wheel red.
@@ -80,9 +80,16 @@ def is_closed_loop(result: SimResult) -> bool:
     return has(result, "x_d", "y_d")
 
 
+def plain_text(text: str) -> str:
+    """``text`` as matplotlib draws it literally: every ``$`` escaped, so that a name never
+    starts mathtext (``price $\\frac{1$`` would not parse)."""
+    return text.replace("$", r"\$")
+
+
 def titled(result: SimResult, what: str) -> str:
+    """``what — <scenario name>``, the name drawn as it is."""
     name = result.scenario.name
-    return f"{what} — {name}" if name else what
+    return f"{what} — {plain_text(name)}" if name else what
 
 
 def unwrap_reference_heading(result: SimResult) -> np.ndarray:

@@ -7,8 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from ddmr.analysis.figstyle import (STYLE, SYMBOL, finish, is_closed_loop, new_figure, thin_path,
-                                    trace, zoom_ylim)
+from ddmr.analysis.figstyle import (STYLE, SYMBOL, finish, is_closed_loop, new_figure,
+                                    plain_text, thin_path, trace, zoom_ylim)
 from ddmr.analysis.metrics import tracking_errors
 from ddmr.sim.results import SimResult
 
@@ -17,10 +17,10 @@ __all__ = ["plot_paths_overlay", "plot_errors_overlay", "plot_torques_overlay"]
 
 def _labels(results: Sequence[SimResult], labels: Sequence[str] | None) -> list[str]:
     if labels is None:
-        return [r.scenario.name for r in results]
+        labels = [r.scenario.name for r in results]
     if len(labels) != len(results):
         raise ValueError(f"{len(labels)} labels for {len(results)} results")
-    return list(labels)
+    return [plain_text(lab) for lab in labels]  # names, drawn as they are
 
 
 def plot_paths_overlay(results: Sequence[SimResult],

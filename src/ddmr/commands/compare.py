@@ -50,8 +50,11 @@ def compare_command(
     lost_tol: Annotated[float, typer.Option(
         help="Metres. A finished run lost track if its final or RMS position error exceeds "
              "min(LOST_TOL, max(its initial error, 0.1 m)).")] = 1.0,
+    force: Annotated[bool, typer.Option("--force", help="Replace --out even if ddmr did not "
+                                                        "create it.")] = False,
 ) -> None:
     """Compare controllers on identical scenarios and seeds; write tables, figures, verdict."""
+    from ddmr.sim import rundir
     from ddmr.studies import compare as cmp
 
     start = time.perf_counter()
@@ -63,8 +66,7 @@ def compare_command(
     names = (controllers.split(",") if controllers is not None else cmp.thesis_controllers())
     configs = cmp.resolve_controllers(names)
     scenarios = scenario if scenario else cmp.thesis_scenarios()
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
+    staging = rundir.stage(out, "compare", force=force, in_place=True)  # before simulating
     featured = [n for n in ("thesis", "thesis-literal", "fierro-lewis", "gftsm-any")
                 if n in configs] if len(configs) > cmp.MAX_FIGURE_LINES else None
     comp = cmp.run_comparison(configs, scenarios, overrides=set_ or (), jobs=jobs,
@@ -75,6 +77,7 @@ def compare_command(
     argv += [a for s in set_ or () for a in ("--set", s)] + ["--out", str(out)]
     command = "ddmr compare " + " ".join(shlex.quote(a) for a in argv)
     paths = cmp.write_comparison(comp, out, command=command)
+    staging.commit()
     print(cmp.verdict(comp))
     print(f"\n{len(comp.runs)} runs in {time.perf_counter() - start:.1f} s; wrote "
           + ", ".join(str(p) for p in paths)

@@ -17,28 +17,26 @@ TARGETS = {"thesis": "thesis chapter 5: Figs 5.2-5.7, 5.9-5.22 and the claims ma
 DEFAULT_OUT = {"thesis": Path("runs/reproduce-thesis")}
 
 
-def _check_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
-
-
 def reproduce_cmd(
         target: str = typer.Argument(..., help="What to reproduce: " + ", ".join(TARGETS)),
         out: Path | None = typer.Option(None, "--out", help="Output directory "
-                                        "(default: runs/reproduce-<target>)")) -> None:
+                                        "(default: runs/reproduce-<target>)"),
+        force: bool = typer.Option(False, "--force", help="Replace --out even if ddmr did not "
+                                   "create it.")) -> None:
     """Rerun every experiment of a target, write one PNG per figure, claims.json and a
     self-contained report.html."""
     try:
         if target not in TARGETS:
             raise UserError(f"unknown target {target!r}; known: {', '.join(TARGETS)}")
         out_dir = out if out is not None else DEFAULT_OUT[target]
-        _check_out(out_dir)
+        from ddmr.sim import rundir
         from ddmr.studies.reproduce import reproduce_thesis  # heavy imports only when needed
 
         start = time.perf_counter()
         command = f"ddmr reproduce {target} --out {out_dir}"
         try:
-            rep = reproduce_thesis(out_dir, command=command)
+            with rundir.staged(out_dir, "reproduce", force=force) as tmp:
+                rep = reproduce_thesis(tmp, command=command)
         except OSError as exc:
             raise UserError(f"--out {out_dir}: cannot write: {exc.strerror or exc}") from None
         elapsed = time.perf_counter() - start

@@ -1,11 +1,16 @@
 """`ddmr run`, `ddmr show`, `ddmr scenarios`: simulate one scenario, print one, list them.
 
-``ddmr run`` writes into its output directory (every file atomically):
+``ddmr run`` writes one complete run into its output directory (``ddmr.sim.rundir``: written
+beside it, fsynced, then moved into place; nothing of an earlier run stays):
 
 * ``result.h5``: every trace with its unit, provenance and status (``ddmr.io``);
 * ``summary.json``: final state, metrics, divergence, provenance;
 * ``<stem>.png``: the figures of ``ddmr.plots.run_figures``;
-* ``robot.gif`` with ``--animate``.
+* ``robot.gif`` with ``--animate``;
+* ``.ddmr-output``: the marker that says ddmr made the directory.
+
+Before anything is allocated the run's memory and time are estimated (``ddmr.sim.budget``) and
+checked against ``--max-memory`` and ``--max-time``.
 
 Exit status: 0 success, 2 a user's mistake (one ``error:`` line), 3 the run diverged (partial
 results are still written).
@@ -32,6 +37,16 @@ ScenarioArg = Annotated[str, typer.Argument(
 SetOpt = Annotated[list[str] | None, typer.Option(
     "--set", "-s", metavar="KEY=VALUE",
     help="Override a field, e.g. --set robot.r=0.06 (value is a TOML literal). Repeatable.")]
+ForceOpt = Annotated[bool, typer.Option(
+    "--force", help="Use --out even if it is a non-empty directory that ddmr did not create, or "
+                    "holds another kind of ddmr output: its contents are replaced.")]
+MaxMemoryOpt = Annotated[str | None, typer.Option(
+    "--max-memory", metavar="SIZE",
+    help="Refuse a run estimated to need more memory, e.g. 8G or 512M [default: half the "
+         "RAM].")]
+MaxTimeOpt = Annotated[float | None, typer.Option(
+    "--max-time", metavar="SECONDS", min=0.0,
+    help="Refuse a run estimated to take longer [default: no limit].")]
 
 
 def output_dir_for(name: str) -> Path:
@@ -44,16 +59,6 @@ def compile_notice(what: str, seconds: float | None) -> None:
     if seconds is not None:
         typer.echo(f"compiling the simulation loop for {what} (first use on this machine, "
                    f"about {seconds:.0f} s; later runs start at once)", err=True)
-
-
-def _prepare_dir(out: Path) -> Path:
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise UserError(f"--out {out}: exists and is not a directory") from None
-    except OSError as exc:
-        raise UserError(f"--out {out}: cannot create directory: {exc.strerror}") from None
-    return out
 
 
 def write_run(result, out: Path, *, figures: bool = True,
@@ -100,11 +105,25 @@ def _final_error(metrics: dict) -> str:
     return f", final position error {err:.4g} m, heading error {head:.4g} rad"
 
 
+def _check_resources(resolved, record, figures: bool, max_memory: str | None,
+                     max_time: float | None) -> None:
+    """Refuse, before anything is allocated, a run over the memory or time budget, or one
+    whose text cannot be written."""
+    from ddmr.sim.budget import check_budget, estimate_resources, parse_size
+    from ddmr.sim.files import check_text
+
+    limit = None if max_memory is None else parse_size(max_memory)
+    check_text(resolved.model_dump(mode="json"))
+    check_budget(resolved, estimate_resources(resolved, record, figures=figures),
+                 max_memory=limit, max_time=max_time, figures=figures)
+
+
 @exit_on_user_error
 def run_command(
     scenario: ScenarioArg = DEFAULT_SCENARIO,
     out: Annotated[Path | None, typer.Option(
-        "--out", "-o", help="Output directory [default: runs/<scenario name>].")] = None,
+        "--out", "-o", help="Output directory [default: runs/<scenario name>]; replaced as a "
+                            "whole by each run.")] = None,
     set_: SetOpt = None,
     figures: Annotated[bool, typer.Option(help="Write the PNG figures.")] = True,
     animate: Annotated[bool, typer.Option(help="Also write robot.gif.")] = False,
@@ -114,19 +133,26 @@ def run_command(
     metrics_only: Annotated[bool, typer.Option(
         "--metrics-only", help="Keep no traces: final state and metrics only (no figures).")
     ] = False,
+    force: ForceOpt = False,
+    max_memory: MaxMemoryOpt = None,
+    max_time: MaxTimeOpt = None,
 ) -> None:
     """Simulate SCENARIO and write traces (result.h5), summary.json and figures."""
     from ddmr.config import load_scenario
+    from ddmr.sim import rundir
     from ddmr.sim.inputs import build_inputs
     from ddmr.sim.simulate import simulate_inputs
 
     resolved = load_scenario(scenario, set_ or ())
-    out_dir = _prepare_dir(out if out is not None else output_dir_for(resolved.name))
-    inputs = build_inputs(resolved)
-    compile_notice(inputs.controller_name, inputs.compile_estimate())
-    result = simulate_inputs(inputs, resolved, record=None if metrics_only else every)
-    written, metrics = write_run(result, out_dir, figures=figures and not metrics_only,
-                                 animate=animate and not metrics_only)
+    record = None if metrics_only else every
+    figures, animate = figures and not metrics_only, animate and not metrics_only
+    _check_resources(resolved, record, figures, max_memory, max_time)
+    out_dir = out if out is not None else output_dir_for(resolved.name)
+    with rundir.staged(out_dir, "run", force=force) as tmp:
+        inputs = build_inputs(resolved)
+        compile_notice(inputs.controller_name, inputs.compile_estimate())
+        result = simulate_inputs(inputs, resolved, record=record)
+        written, metrics = write_run(result, tmp, figures=figures, animate=animate)
     n = result.samples
     if result.divergence is not None:
         typer.echo(f"{result.divergence.message()}; partial results ({n} samples) in "

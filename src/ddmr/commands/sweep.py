@@ -58,9 +58,12 @@ def sweep_command(
                        "exact; both are bit-equal to `ddmr run` (docs/sweeps.md).")
     ] = "fast",
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    force: Annotated[bool, typer.Option("--force", help="Write into --out even if ddmr did not "
+                                                        "create it.")] = False,
 ) -> None:
     """Simulate many variations of SCENARIO; one Parquet row of metrics per run."""
     from ddmr.config import load_scenario
+    from ddmr.sim import rundir
     from ddmr.studies.sweep import SweepError, plan_from_options, run_sweep
 
     if out is None:
@@ -71,6 +74,7 @@ def sweep_command(
     try:
         plan = plan_from_options(resolved, runs=runs, seed=seed, vary=vary or (),
                                  grid=grid or (), chunk_size=chunk_size, mode=mode)
+        rundir.claim(out, "sweep", force=force)  # refuses /, home, foreign directories
         outcome = run_sweep(plan, out, workers=workers, scheduler=scheduler, progress=progress)
     except SweepError as exc:
         raise UserError(exc.worded(_OPTIONS)) from None

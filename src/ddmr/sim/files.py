@@ -32,7 +32,8 @@ from ddmr.config.loader import load_scenario_text, scenario_to_toml
 from ddmr.sim.results import Divergence, SimResult
 
 __all__ = ["atomic_path", "atomic_write_text", "git_commit", "provenance", "write_result_h5",
-           "read_result_h5", "summary", "write_summary", "jsonable", "FORMAT_VERSION"]
+           "read_result_h5", "summary", "write_summary", "jsonable", "check_text",
+           "FORMAT_VERSION"]
 
 FORMAT_VERSION = 1  # bump when the layout of result.h5 / summary.json changes
 _TORQUES = ("tau_r", "tau_l", "tau_ext_r", "tau_ext_l")
@@ -57,11 +58,17 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     try:
         os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; give what open() would
         yield tmp_path
+        _fsync_file(tmp_path)  # the data reach the disk before the name points at them
         os.replace(tmp_path, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp_path.unlink()
         raise
+
+
+def _fsync_file(path: Path) -> None:
+    with open(path, "rb") as f:
+        os.fsync(f.fileno())
 
 
 def _umask() -> int:
@@ -122,6 +129,25 @@ def provenance(result: SimResult) -> dict[str, Any]:
     }
 
 
+def check_text(data: Any, where: str = "") -> None:
+    """``UserError`` naming the dotted field of the first string in ``data`` (a scenario's
+    ``model_dump()``) that cannot be written as UTF-8: text read with undecodable bytes, which
+    Python keeps as lone surrogates."""
+    if isinstance(data, Mapping):
+        for key, value in data.items():
+            check_text(value, f"{where}.{key}" if where else str(key))
+    elif isinstance(data, (list, tuple)):
+        for i, value in enumerate(data):
+            check_text(value, f"{where}[{i}]")
+    elif isinstance(data, str):
+        try:
+            data.encode("utf-8")
+        except UnicodeEncodeError as exc:
+            raise UserError(f"{where}: not valid UTF-8 text ({data!r}: the input holds the "
+                            f"byte 0x{ord(data[exc.start]) & 0xFF:02x}); save it as UTF-8"
+                            ) from None
+
+
 # ---------------------------------------------------------------------------------------------
 # HDF5 traces
 
@@ -160,11 +186,15 @@ def write_result_h5(path: str | os.PathLike, result: SimResult,
                                        compression="gzip", compression_opts=4, shuffle=True)
             ds.attrs["unit"] = unit
         attrs = {**prov, **_status_attrs(result.divergence), **_recording_attrs(result)}
+        attrs["report_names"] = json.dumps(list(result.report_names))
         for key, value in attrs.items():
             if value is None:
                 continue  # HDF5 attributes have no null; absent means unknown
-            f.attrs[key] = np.asarray(value, dtype=np.int64) if key == "seed_spawn_key" else value
-        f.attrs["report_names"] = json.dumps(list(result.report_names))
+            if isinstance(value, str):  # variable-length UTF-8, whatever h5py's default
+                f.attrs.create(key, value, dtype=h5py.string_dtype("utf-8"))
+            else:
+                f.attrs[key] = (np.asarray(value, dtype=np.int64) if key == "seed_spawn_key"
+                                else value)
 
 
 def _attr(value: Any) -> Any:
