@@ -7,6 +7,7 @@ of its ~30 SIGKILLs costs a fraction of a second, and kills a few real ``ddmr ru
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
@@ -33,7 +34,9 @@ from ddmr.sim.budget import check_budget, format_size, memory_limit, parse_size
 from ddmr.sim.inputs import build_inputs
 
 DDMR = [sys.executable, "-c", "from ddmr.cli import main; main()"]
-ENV = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+_SRC = str(Path(__file__).resolve().parents[1] / "src")  # the checkout under test, first
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
+    p for p in [_SRC, *os.environ.get("PYTHONPATH", "").split(os.pathsep)] if p)}
 
 # the configurations the kill test alternates: (scenario, --set ..., figures, every)
 CONFIGS = [
@@ -127,6 +130,25 @@ def test_a_crash_between_the_renames_rolls_back_or_finishes(tmp_path, monkeypatc
     assert (out / "old.txt").exists() and not (out / "new.txt").exists()
     assert os.listdir(tmp_path) == ["out"] and len(handled) == (1 if crash_at == 1 else 2)
     staging.done = True  # nothing for atexit to discard
+
+
+def test_a_failed_commit_puts_the_old_directory_back(tmp_path, monkeypatch):
+    out = _fake_output(tmp_path / "out", files=("old.txt",))
+    real, failed = os.rename, []
+
+    def rename(src, dst):
+        if Path(dst) == out and Path(src).name.startswith("out.tmp-") and not failed:
+            failed.append(src)  # the new directory cannot be moved in; the old one can go back
+            raise OSError(errno.EIO, "Input/output error")
+        real(src, dst)
+
+    monkeypatch.setattr(rundir.os, "rename", rename)
+    with pytest.raises(UserError, match="cannot move the new directory into place: Input/out"):
+        with rundir.staged(out, "run") as tmp:
+            (tmp / "new.txt").write_text("")
+    monkeypatch.setattr(rundir.os, "rename", real)
+    assert sorted(os.listdir(out)) == [rundir.MARKER, "old.txt"]
+    assert os.listdir(tmp_path) == ["out"]
 
 
 def test_recover_keeps_what_live_processes_and_other_outputs_own(tmp_path):

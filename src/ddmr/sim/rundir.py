@@ -176,7 +176,11 @@ def recover(out: str | os.PathLike) -> list[Path]:
         _remove(path)  # an in-place write that never finished
         handled.append(path)
     olds = []
-    for entry in os.scandir(parent):
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return handled  # unreadable: the checks that follow say so
+    for entry in entries:
         m = _LEFTOVER.fullmatch(entry.name[len(name):]) if entry.name.startswith(name) else None
         if m is None or not entry.is_dir(follow_symlinks=False) or _alive(int(m[2])):
             continue
@@ -191,8 +195,10 @@ def recover(out: str | os.PathLike) -> list[Path]:
             olds.append(leftover)
     olds.sort(key=lambda p: p.stat().st_mtime, reverse=True)
     if olds and not path.exists():
-        os.rename(olds.pop(0), path)  # roll back: the killed run had not finished
-        handled.append(path)
+        with contextlib.suppress(OSError):
+            os.rename(olds[0], path)  # roll back: the killed run had not finished
+            handled.append(path)
+            olds.pop(0)
     for old in olds:
         _remove(old)
         handled.append(old)
@@ -237,27 +243,31 @@ class Staging:
     path: Path
     target: Path
     kind: str
-    old: Path | None = None  # in place: the previous directory, moved aside
+    old: Path | None = None  # the previous directory, once moved aside
     done: bool = field(default=False)
 
     def commit(self) -> None:
         """Make the written directory the output, durably; remove the previous one."""
         if self.done:
             return
-        _write_marker(self.path, self.kind, self.target.name, "complete")
+        try:
+            _write_marker(self.path, self.kind, self.target.name, "complete")
+        except OSError as exc:
+            raise _fail(self.target, "write", exc) from None
         fsync_tree(self.path)
-        old = self.old if self.path == self.target else self._swap()
+        if self.path != self.target:
+            self._swap()
         _fsync(str(self.target.parent))
         self._finish()
-        if old is not None:
-            _remove(old)
+        if self.old is not None:
+            _remove(self.old)
 
-    def _swap(self) -> Path | None:
+    def _swap(self) -> None:
         for _ in range(3):  # another writer of the same target may move it between our steps
-            old = self._move_aside(self.target)
+            self.old = self._move_aside(self.target) or self.old
             try:
                 os.rename(self.path, self.target)
-                return old
+                return
             except OSError as exc:
                 if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
                     raise _fail(self.target, "move the new directory into place", exc) from None
@@ -279,7 +289,7 @@ class Staging:
         return old
 
     def discard(self) -> None:
-        """Remove what was written; put the previous directory back (in place)."""
+        """Remove what was written; put the previous directory back if it was moved aside."""
         if self.done:
             return
         _remove(self.path)
@@ -327,10 +337,10 @@ def staged(out: str | os.PathLike, kind: str, *, force: bool = False) -> Iterato
     staging = stage(out, kind, force=force)
     try:
         yield staging.path
+        staging.commit()
     except BaseException:
-        staging.discard()
+        staging.discard()  # puts the previous directory back if the commit moved it aside
         raise
-    staging.commit()
 
 
 def claim(out: str | os.PathLike, kind: str, *, force: bool = False) -> Path:
