@@ -409,6 +409,25 @@ def test_compare_leaves_no_stale_files_of_an_earlier_comparison(tmp_path):
     assert os.listdir(tmp_path) == ["cmp"]
 
 
+def test_reproduce_replaces_its_directory(tmp_path, monkeypatch):
+    """The reproduction itself (minutes) is stood in for by one that writes one figure."""
+    import types
+
+    import ddmr.studies.reproduce as reproduce
+
+    def fake(out, command):
+        (Path(out) / "fig_5_2.png").write_bytes(b"png")
+        return types.SimpleNamespace(figures=[1], comparisons=[], claims=[], counts=lambda: {
+            "confirmed": 0, "refuted": 0, "not measurable": 0})
+
+    monkeypatch.setattr(reproduce, "reproduce_thesis", fake)
+    out = _fake_output(tmp_path / "rep", kind="reproduce", files=("fig_old.png", "report.html"))
+    result = invoke("reproduce", "thesis", "--out", str(out))
+    assert result.exit_code == 0, result.output
+    assert sorted(os.listdir(out)) == [rundir.MARKER, "fig_5_2.png"]
+    assert os.listdir(tmp_path) == ["rep"]
+
+
 # --- the kill test -------------------------------------------------------------------------------
 
 def _png_complete(path: Path) -> bool:

@@ -32,12 +32,13 @@ import os
 import re
 import secrets
 import shutil
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ddmr.errors import UserError
+from ddmr.sim.files import atomic_write_text
 
 __all__ = ["MARKER", "KINDS", "Staging", "stage", "staged", "claim", "recover", "read_marker",
            "check_out", "fsync_tree"]
@@ -71,11 +72,20 @@ def read_marker(directory: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else {}
 
 
-def _write_marker(directory: Path, kind: str, name: str, state: str) -> None:
-    from ddmr.sim.files import atomic_write_text  # files imports the configuration: only here
-
+def _marker_text(kind: str, name: str, state: str) -> str:
     data = {"ddmr": "output", "kind": kind, "name": name, "state": state, "pid": os.getpid()}
-    atomic_write_text(directory / MARKER, json.dumps(data) + "\n")
+    return json.dumps(data) + "\n"
+
+
+def _write_marker(directory: Path, kind: str, name: str, state: str) -> None:
+    atomic_write_text(directory / MARKER, _marker_text(kind, name, state))
+
+
+def _new_marked_dir(directory: Path, kind: str, name: str) -> None:
+    """Create ``directory`` with its marker (``writing``) at once: nothing reads a fresh
+    directory, and recovery takes a half-written marker for the dead writer's it is."""
+    directory.mkdir()
+    (directory / MARKER).write_text(_marker_text(kind, name, "writing"), encoding="utf-8")
 
 
 def _legacy_kind(directory: Path, names: list[str]) -> str | None:
@@ -100,22 +110,33 @@ def _kind_of(directory: Path) -> tuple[str | None, bool]:
 # checks
 
 def _resolve(out: str | os.PathLike) -> Path:
-    text = os.fspath(out)
-    if not str(text).strip():
+    if not str(os.fspath(out)).strip():
         raise UserError("--out: empty path")
-    return Path(out).expanduser().resolve()
+    try:
+        return Path(out).expanduser().resolve()
+    except (OSError, RuntimeError) as exc:  # a symlink loop, an unknown ~user
+        raise UserError(f"--out {out}: cannot resolve the path: {exc}") from None
+
+
+def _within(path: Path, directory: Callable[[], Path]) -> bool:
+    """Whether ``directory()`` (the home or working directory) is ``path`` or inside it."""
+    try:
+        where = directory().resolve()
+    except (OSError, RuntimeError, KeyError):
+        return False  # none known: nothing to protect
+    return path == where or path in where.parents
 
 
 def check_out(out: str | os.PathLike, kind: str, *, force: bool = False) -> Path:
     """The absolute path ``out`` names, after refusing what a ``kind`` output must not use
     (``UserError`` naming ``--out``); ``force`` allows a foreign or other-kind directory."""
     path = _resolve(out)
-    home = Path.home().resolve()
-    if path == Path(path.anchor) or path == home or path in home.parents:
-        what = "the root directory" if path == Path(path.anchor) else "the home directory"
-        raise UserError(f"--out {out}: refusing to write into {what}"
-                        + ("" if path in (home, Path(path.anchor)) else " or one containing it"))
-    if kind in _REPLACED and (path == Path.cwd().resolve() or path in Path.cwd().resolve().parents):
+    if path == Path(path.anchor):
+        raise UserError(f"--out {out}: refusing to write into the root directory")
+    if _within(path, Path.home):
+        raise UserError(f"--out {out}: refusing to write into the home directory"
+                        + ("" if path == Path.home().resolve() else " or one containing it"))
+    if kind in _REPLACED and _within(path, Path.cwd):
         raise UserError(f"--out {out}: contains the working directory, which the {kind} "
                         f"would replace; give a subdirectory")
     if path.exists() and not path.is_dir():
@@ -161,8 +182,9 @@ def _remove(path: Path) -> None:
 
 
 def _dead_writer(marker: dict[str, Any] | None) -> bool:
-    return bool(marker) and marker.get("state") == "writing" and not _alive(
-        int(marker.get("pid", 0)))
+    pid = (marker or {}).get("pid")
+    return (bool(marker) and marker.get("state") == "writing" and isinstance(pid, int)
+            and not _alive(pid))
 
 
 def recover(out: str | os.PathLike) -> list[Path]:
@@ -317,11 +339,14 @@ def stage(out: str | os.PathLike, kind: str, *, force: bool = False,
         raise _fail(target, "create its parent directory", exc) from None
     staging = Staging(path=target if in_place else _sibling(target, "tmp"), target=target,
                       kind=kind)
-    if in_place:
-        staging.old = staging._move_aside(target)
     try:
-        staging.path.mkdir()
-        _write_marker(staging.path, kind, target.name, "writing")
+        if in_place:  # made beside it, then renamed: <out> never lacks its marker
+            staging.old = staging._move_aside(target)
+            fresh = _sibling(target, "tmp")
+            _new_marked_dir(fresh, kind, target.name)
+            os.rename(fresh, target)
+        else:
+            _new_marked_dir(staging.path, kind, target.name)
     except OSError as exc:
         staging.discard()
         raise _fail(target, "create the output directory" if in_place else "create a directory "
