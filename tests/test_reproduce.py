@@ -68,7 +68,8 @@ def test_every_thesis_figure_is_a_valid_png(out):
 
 
 def test_no_temporary_files_left(out):
-    assert [p.name for p in out.iterdir() if p.name.startswith(".") or "tmp" in p.name] == []
+    assert [p.name for p in out.iterdir() if p.name.startswith(".") or "tmp" in p.name] == [
+        ".ddmr-output"]  # the marker that says ddmr made the directory
 
 
 def test_report_embeds_every_figure_byte_for_byte(out, html):
