@@ -105,7 +105,7 @@ def test_gain_vectors():
     ki = build_inputs(s)
     np.testing.assert_array_equal(ki.outer_gains, [5.0, 6.25, 5.0])
     np.testing.assert_array_equal(ki.inner_gains, [1.5, 9.375, 0.0, 0.002])
-    np.testing.assert_array_equal(ki.cascade, [1e-4, 12.0, 0.002])
+    np.testing.assert_array_equal(ki.cascade, [1e-4, 12.0, 0.002, 0.0])
     ki = build_inputs(Scenario(controller=controller_config("gftsm-any+ntsmc")))
     assert ki.outer_gains.shape == (13,) and ki.outer_gains[12] == 4.0
     np.testing.assert_array_equal(ki.inner_gains, [40.0, 5.0, 3.0, 20.0, 10.5, 0.0])

@@ -271,3 +271,21 @@ def test_superiority_claims_are_recomputed_and_flip_with_the_data(claims):
     runs.metrics[R.baseline_key(R.BASELINE_SCENARIOS[0], "smc")]["chattering_l_after_first"] = 1.0
     runs.metrics[R.baseline_key(R.BASELINE_SCENARIOS[0], "smc")]["chattering_r_after_first"] = 1.0
     assert R.claim_less_chattering(runs).verdict == "refuted"
+
+
+def test_verdicts_state_their_assumptions_and_the_sensitivity_marks_fig_5_13(out, claims, html):
+    data = json.loads((out / "claims.json").read_text(encoding="utf-8"))
+    assert "initial-torque-150-fig5.13" in data["depends_on_the_choice"]
+    c = claims["initial-torque-150-fig5.13"]
+    assert c["assumptions"]["guard floor"] == "0.0001 rad"
+    assert c["sensitivity"]["guard floor [rad]"]["0.001"] == "confirmed"
+    assert c["sensitivity"]["guard floor [rad]"]["0.0001"] == c["verdict"] == "refuted"
+    assert c["depends_on"] == ["guard floor [rad]"]
+    reach = claims["reach-after-2m"]
+    assert reach["assumptions"]["position band"] == "0.01 m"
+    assert set(reach["sensitivity"]["position band [m]"]) == {"0.01", "0.05", "0.1", "0.2"}
+    for cid, claim in claims.items():
+        assert claim["assumptions"], cid
+        assert set(claim["sensitivity"]) == {"guard floor [rad]", "position band [m]"}, cid
+    assert "Sensitivity of the verdicts to the choices" in html
+    assert "depends on the choice: guard floor [rad]" in html

@@ -3,7 +3,8 @@
 The page embeds every figure as a base64 PNG, carries its own CSS and links to nothing outside
 itself. It shows, in order: a summary (how many claims were confirmed / refuted), each figure beside
 the thesis's caption and what the thesis says about it, the claims table (thesis value, measured
-value, verdict and why), further comparisons, the errata (every thesis equation we corrected, and
+value, verdict, the choices it rests on and why), the verdicts' sensitivity to those choices
+(when run), further comparisons, the errata (every thesis equation we corrected, and
 how we know), and the provenance of the run.
 
 The data objects (``Claim``, ``FigureEntry``, ``Erratum``, ``Provenance``) are plain dataclasses;
@@ -29,6 +30,9 @@ class Claim:
 
     ``measured`` holds the numbers the verdict was computed from (name -> value, SI units in
     the name); ``tolerance`` states the rule; ``why`` explains the verdict in one or two sentences.
+    ``assumptions``: the choices the verdict rests on (name -> the value used, e.g. "position
+    band" -> "1 cm"). ``sensitivity``: for each choice that was varied, value -> the verdict at
+    that value (filled by the sensitivity runs; empty when they were not run).
     """
 
     id: str
@@ -40,10 +44,18 @@ class Claim:
     tolerance: str
     why: str
     measured: dict[str, float] = field(default_factory=dict)
+    assumptions: dict[str, str] = field(default_factory=dict)
+    sensitivity: dict[str, dict[str, str]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.verdict not in VERDICTS:
             raise ValueError(f"verdict must be one of {VERDICTS}, got {self.verdict!r}")
+
+    @property
+    def depends_on(self) -> tuple[str, ...]:
+        """The varied choices across whose values the verdict flips."""
+        return tuple(name for name, verdicts in self.sensitivity.items()
+                     if len(set(verdicts.values())) > 1)
 
 
 @dataclass(frozen=True)
@@ -153,6 +165,7 @@ th{background:#f3f3f3}
 .summary{font-size:1.1em;background:#f7f7f7;border:1px solid #ddd;padding:.8em 1em}
 code{background:#f3f3f3;padding:0 .2em}
 .small{font-size:.85em;color:#555}
+.depends{font-weight:700;color:#8a4b00;background:#fff1d6}
 """
 
 
@@ -180,6 +193,42 @@ def _figure_block(fig: FigureEntry) -> str:
             "</div></div>")
 
 
+def _assumptions(c: Claim) -> str:
+    """The choices a verdict rests on, and whether it flips across the varied ones."""
+    items = "; ".join(f"{_e(k)} {_e(v)}" for k, v in c.assumptions.items()) or "—"
+    if c.depends_on:
+        items += (f'<br><span class="depends">depends on the choice: '
+                  f'{_e(", ".join(c.depends_on))}</span>')
+    elif c.sensitivity:
+        items += '<br><span class="small">same verdict at every value tried</span>'
+    return items
+
+
+def _sensitivity_table(claims: list[Claim]) -> str:
+    """Claim × (choice, value) verdicts of the sensitivity runs; flipped rows marked."""
+    columns = list(dict.fromkeys((name, value) for c in claims
+                                 for name, verdicts in c.sensitivity.items()
+                                 for value in verdicts))
+    if not columns:
+        return ""
+    head = ("<tr><th>id</th><th>verdict</th>"
+            + "".join(f"<th>{_e(n)} {_e(v)}</th>" for n, v in columns)
+            + "<th>depends on the choice</th></tr>")
+    rows = []
+    for c in claims:
+        cells = "".join(
+            f'<td class="{_e(c.sensitivity.get(n, {}).get(v, "").replace(" ", "-"))}">'
+            f'{_e(c.sensitivity.get(n, {}).get(v, "—"))}</td>' for n, v in columns)
+        flips = ", ".join(c.depends_on)
+        rows.append(f'<tr id="sens-{_e(c.id)}"><td>{_e(c.id)}</td><td>{_e(c.verdict)}</td>'
+                    f'{cells}<td class="{"depends" if flips else ""}">{_e(flips or "no")}</td>'
+                    "</tr>")
+    flipped = [c.id for c in claims if c.depends_on]
+    intro = (f"<p>{len(flipped)} of {len(claims)} verdicts depend on the choice"
+             + (f": {_e(', '.join(flipped))}" if flipped else "") + ".</p>")
+    return intro + f'<table class="sensitivity">{head}{"".join(rows)}</table>'
+
+
 def _claims_table(claims: list[Claim]) -> str:
     rows = []
     for c in claims:
@@ -188,9 +237,9 @@ def _claims_table(claims: list[Claim]) -> str:
             f'<tr class="{css}" id="claim-{_e(c.id)}"><td>{_e(c.id)}</td><td>{_e(c.figures)}</td>'
             f"<td>{_e(c.claim)}</td><td>{_e(c.thesis_value)}</td><td>{_e(c.measured_text)}</td>"
             f'<td class="verdict">{_e(c.verdict)}</td><td>{_e(c.tolerance)}</td>'
-            f"<td>{_e(c.why)}</td></tr>")
+            f"<td>{_assumptions(c)}</td><td>{_e(c.why)}</td></tr>")
     head = ("<tr><th>id</th><th>figure</th><th>claim</th><th>thesis value</th><th>measured</th>"
-            "<th>verdict</th><th>tolerance / rule</th><th>why</th></tr>")
+            "<th>verdict</th><th>tolerance / rule</th><th>rests on</th><th>why</th></tr>")
     return f'<table class="claims">{head}{"".join(rows)}</table>'
 
 
@@ -226,6 +275,14 @@ def render_report(figures: list[FigureEntry], claims: list[Claim], *,
         "(column 'tolerance / rule'); none is written by hand.</p>",
         _claims_table(claims),
     ]
+    sensitivity = _sensitivity_table(claims)
+    if sensitivity:
+        parts += ["<h2>Sensitivity of the verdicts to the choices</h2>",
+                  "<p>Every claim re-evaluated with one choice changed at a time: the guard "
+                  "floor (closed-loop runs and baselines simulated again) and the position band "
+                  "(the same runs measured again). A verdict that differs between values "
+                  "depends on the choice; the column 'rests on' of the claims table says "
+                  "which.</p>", sensitivity]
     if comparisons:
         parts += ["<h2>Further comparisons</h2>",
                   "".join(_figure_block(f) for f in comparisons)]
@@ -249,5 +306,6 @@ def claims_to_json(claims: list[Claim], provenance: Provenance) -> dict:
     """The claims table as plain data (for ``claims.json``)."""
     counts = Counter(c.verdict for c in claims)
     return {"summary": {v: counts.get(v, 0) for v in VERDICTS},
-            "claims": [asdict(c) for c in claims],
+            "depends_on_the_choice": [c.id for c in claims if c.depends_on],
+            "claims": [{**asdict(c), "depends_on": list(c.depends_on)} for c in claims],
             "provenance": asdict(provenance)}

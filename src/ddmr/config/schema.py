@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator,
-                      model_validator)
+from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationInfo,
+                      field_validator, model_validator)
 from pydantic_core import PydanticCustomError, core_schema
 
 from ddmr.config.params import RobotParams
@@ -135,7 +135,9 @@ class CascadeController(_Strict):
     ``model``: the robot parameters the controller believes in (default: the plant's).
     ``torque_limit`` [N m]: actuator saturation (inf: none). ``guard_floor``: floor on |e| [rad]
     in G′(e)'s δ|e|^{δ−1}. ``derivative_filter`` [s]: time constant of the filtered derivative
-    that gives φ̈_d (0: plain finite difference).
+    that gives φ̈_d (0: plain finite difference). ``desired_acceleration``: "filtered" (that
+    derivative, the default) or "analytic" (the outer law's own time derivative of its command,
+    for laws that declare one: docs/controller.md §5).
     """
 
     type: Literal["cascade"] = "cascade"
@@ -145,6 +147,18 @@ class CascadeController(_Strict):
     torque_limit: Annotated[float, Field(gt=0.0)] = math.inf
     guard_floor: PositiveFloat = 1e-4
     derivative_filter: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 0.002
+    desired_acceleration: Literal["filtered", "analytic"] = "filtered"
+
+    @field_validator("desired_acceleration")
+    @classmethod
+    def _analytic_needs_rates(cls, value: str, info: ValidationInfo) -> str:
+        outer = info.data.get("outer")
+        if value == "analytic" and outer is not None:
+            from ddmr.config import registry
+            if registry.outer_law(outer.law).rates is None:
+                raise ValueError(f"'analytic' needs an outer law that declares its rates; "
+                                 f"{outer.law!r} does not (use 'filtered')")
+        return value
 
     @field_validator("torque_limit")
     @classmethod

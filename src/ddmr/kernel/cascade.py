@@ -4,12 +4,14 @@ limit, and the open-loop schedule that replaces the cascade in open-loop runs.""
 
 from __future__ import annotations
 
+import math
+
 from ddmr.kernel.jit import kernel_function
 from ddmr.kernel.model.dynamics import coriolis_torque, mass_times
 from ddmr.kernel.model.kinematics import wheel_speeds
 from ddmr.kernel.model.parameters import D, R
 
-__all__ = ["wheel_references", "computed_torque", "clip_torque", "open_loop_torque"]
+__all__ = ["wheel_references", "computed_torque", "clip_torque", "open_loop_torque", "no_rates"]
 
 
 @kernel_function
@@ -33,6 +35,13 @@ def wheel_references(memory, phi_r, phi_l, phi_r_dot, phi_l_dot, Pn, T, tau_f, v
     acc_ld = acc_ld + gain * ((ld_dot - prev_ld) / T - acc_ld)
     return ((phi_rd, phi_ld, rd_dot, ld_dot, acc_rd, acc_ld, started), rd_dot, ld_dot,
             phi_rd - phi_r, phi_ld - phi_l, rd_dot - phi_r_dot, ld_dot - phi_l_dot)
+
+
+@kernel_function
+def no_rates(vm, g, k, x, ref_rates, m, c):
+    """The ``rates`` of an outer law that declares none: no analytic φ̈_d (the configuration
+    refuses ``desired_acceleration = "analytic"`` for it)."""
+    return math.nan, math.nan
 
 
 @kernel_function

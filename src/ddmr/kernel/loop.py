@@ -45,13 +45,13 @@ LANES = 1
 from ddmr.kernel import mvec  # noqa: E402
 from ddmr.kernel.accumulator import (METRIC_NAMES, N_ACC, metrics_finalize_into,  # noqa: E402
                                      metrics_initial, metrics_step, tracking_error_sample)
-from ddmr.kernel.cascade import (clip_torque, computed_torque, open_loop_torque,  # noqa: E402
-                                 wheel_references)
+from ddmr.kernel.cascade import (clip_torque, computed_torque, no_rates,  # noqa: E402
+                                 open_loop_torque, wheel_references)
 from ddmr.kernel.checks import TORQUE_LIMIT, first_bad, signal_value, suspect  # noqa: E402
 from ddmr.kernel.disturbances import external_torque, matched_term  # noqa: E402
 from ddmr.kernel.model.dynamics import (N_STATE, SERIES_SHIFT_LIMIT,  # noqa: E402
                                         sincos_shift, sincos_shift_series)
-from ddmr.kernel.model.kinematics import body_velocity, posture_error  # noqa: E402
+from ddmr.kernel.model.kinematics import body_velocity, posture_error, wheel_speeds  # noqa: E402
 from ddmr.kernel.model.parameters import D, N_PARAMS, R  # noqa: E402
 from ddmr.kernel.plant import rk4_increments  # noqa: E402
 from ddmr.kernel.references import tracking_reference  # noqa: E402
@@ -69,6 +69,7 @@ def _nothing(g, c):
 outer_step = OUTER.step
 inner_step = INNER.step
 outer_prepare = OUTER.prepare if OUTER.prepare is not None else _nothing
+outer_rates = OUTER.rates if OUTER.rates is not None else no_rates
 inner_prepare = INNER.prepare if INNER.prepare is not None else _nothing
 N_OG, N_OK, N_OM, N_OO = (len(OUTER.gains), OUTER.n_prepared, len(OUTER.memory),
                           len(OUTER.outputs))
@@ -76,7 +77,7 @@ N_IG, N_IK, N_IM, N_IO = (len(INNER.gains), INNER.n_prepared, len(INNER.memory),
                           len(INNER.outputs))
 ACCELERATION = INNER.commands == "acceleration"
 N_CM = 8  # cascade memory: φ_rd, φ_ld, φ̇_rd and φ̇_ld of the last step, φ̈_rd, φ̈_ld, started, guard
-N_CFG = 3  # guard floor [rad], torque limit [N m], derivative filter [s]
+N_CFG = 4  # guard floor [rad], torque limit [N m], derivative filter [s], analytic φ̈_d (0/1)
 
 # report channels (name, unit) of the cascade, the laws' outputs inserted where they belong
 _REFERENCE_CHANNELS = (("x_d", "m"), ("y_d", "m"), ("theta_d", "rad"), ("v_d", "m/s"),
@@ -132,21 +133,27 @@ N_W = N_ROWS * L
 @kernel_function
 def cascade_step(t, X, cos_theta, sin_theta, ref, Pn, og, ok, ig, ik, cfg, cm, om, im, T):
     """The cascade at sample time t [s] on state X (heading trig cos θ, sin θ), reference ref
-    = (x_d, y_d, θ_d, v_d, ω_d, cos θ_d, sin θ_d): reference → posture error → outer law
-    (v_c, ω_c) → wheel-speed commands and desired angles → inner law → torques, clipped to the
-    torque limit. Returns (τ_r, τ_l, channels, cascade memory′, outer memory′, inner memory′)."""
-    x_d, y_d, theta_d, v_d, omega_d, cos_d, sin_d = ref
-    floor, limit, tau_f = cfg
+    = (x_d, y_d, θ_d, v_d, ω_d, cos θ_d, sin θ_d, v̇_d, ω̇_d): reference → posture error →
+    outer law (v_c, ω_c) → wheel-speed commands and desired angles, φ̈_d filtered or (cfg[3] ≠ 0)
+    from the outer law's ``rates`` → inner law → torques, clipped to the torque limit. Returns
+    (τ_r, τ_l, channels, cascade memory′, outer memory′, inner memory′)."""
+    x_d, y_d, theta_d, v_d, omega_d, cos_d, sin_d, v_d_dot, omega_d_dot = ref
+    floor, limit, tau_f, analytic = cfg
     v, omega = body_velocity(Pn[R], Pn[D], X[5], X[6])
     x_e, y_e, theta_e, cos_e, sin_e = posture_error(X[0], X[1], X[2], cos_theta, sin_theta,
                                                     x_d, y_d, theta_d, cos_d, sin_d)
-    v_c, omega_c, outer_out, om = outer_step(
-        VM, og, ok, (x_e, y_e, theta_e, cos_e, sin_e, v_d, omega_d, v, omega), om, (t, T))
+    outer_x = (x_e, y_e, theta_e, cos_e, sin_e, v_d, omega_d, v, omega)
+    v_c, omega_c, outer_out, om_next = outer_step(VM, og, ok, outer_x, om, (t, T))
     wheels, rd_dot, ld_dot, e_r, e_l, e_r_dot, e_l_dot = wheel_references(
         (cm[0], cm[1], cm[2], cm[3], cm[4], cm[5], cm[6]), X[3], X[4], X[5], X[6], Pn, T, tau_f,
         v_c, omega_c)
     acc_rd = wheels[4]
     acc_ld = wheels[5]
+    if analytic != 0.0:
+        v_c_dot, omega_c_dot = outer_rates(VM, og, ok, outer_x, (v_d_dot, omega_d_dot), om,
+                                           (t, T, floor))
+        acc_rd, acc_ld = wheel_speeds(Pn[R], Pn[D], v_c_dot, omega_c_dot)
+    om = om_next
     cmd_r, cmd_l, inner_out, im, acts = inner_step(
         VM, ig, ik, (e_r, e_l, e_r_dot, e_l_dot, acc_rd, acc_ld, X[5], X[6], v_c, omega_c), im,
         (t, T, floor, limit), Pn)
@@ -313,7 +320,7 @@ def run_group(W, shared, lanes, recording, out):
     out_rows, out_bad, out_value, out_X, out_metrics = out
     has_ext = ext_samples.shape[2] > 0
     h = T / substeps
-    ref = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+    ref = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     for k in range(n_steps + 1):
         t = k * T
         if not OPEN_LOOP:
@@ -381,7 +388,8 @@ def _record(W, i, row, ext_r, ext_l, rec_X, rec_tau, rec_ext, rec_ch):
 def pack_lane(W, i, P, Pn, X0, og, ig, cfg, T):
     """Write run ``i``'s inputs into lane i of ``W`` (zeros elsewhere in its rows): parameters,
     initial state, gains and the constants the laws prepare from them, cascade options
-    (guard floor, torque limit, filter) [rad, N m, s]; T [s] is the control period."""
+    (guard floor, torque limit, filter, analytic φ̈_d) [rad, N m, s, 1]; T [s] is the control
+    period."""
     for j in range(N_PARAMS):
         W[W_P + j * L + i] = P[j]
         W[W_PN + j * L + i] = Pn[j]

@@ -194,16 +194,17 @@ def reference_state(kind, rp, t):
 
 @kernel_function
 def tracking_reference(kind, rp, t):
-    """(x_d, y_d, θ_d, v_d, ω_d, cos θ_d, sin θ_d) at t [s]: what the cascade tracks. cos and
-    sin are of the reference's direction of motion, from ṗ_d/v_d (no library call while v_d > 0)."""
-    x_d, y_d, theta_d, v_d, omega_d, _, _, x1, y1 = reference_state(kind, rp, t)
+    """(x_d, y_d, θ_d, v_d, ω_d, cos θ_d, sin θ_d, v̇_d, ω̇_d) at t [s]: what the cascade tracks.
+    cos and sin are of the reference's direction of motion, from ṗ_d/v_d (no library call while
+    v_d > 0)."""
+    x_d, y_d, theta_d, v_d, omega_d, v_dot, omega_dot, x1, y1 = reference_state(kind, rp, t)
     if v_d > 0.0:
         cos_d = x1 / v_d
         sin_d = y1 / v_d
     else:
         cos_d = math.cos(theta_d)
         sin_d = math.sin(theta_d)
-    return x_d, y_d, theta_d, v_d, omega_d, cos_d, sin_d
+    return x_d, y_d, theta_d, v_d, omega_d, cos_d, sin_d, v_dot, omega_dot
 
 
 @njit(cache=True)

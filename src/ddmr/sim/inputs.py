@@ -101,7 +101,8 @@ def build_inputs(scenario: Scenario, seed: int | np.random.SeedSequence | None =
         inner = registry.inner_law(ctrl.inner.law)
         og = kernel_gains(outer, ctrl.outer)
         ig = kernel_gains(inner, ctrl.inner)
-        cascade = np.array([ctrl.guard_floor, ctrl.torque_limit, ctrl.derivative_filter])
+        cascade = np.array([ctrl.guard_floor, ctrl.torque_limit, ctrl.derivative_filter,
+                            float(ctrl.desired_acceleration == "analytic")])
         schedule = np.zeros((0, 3))
         open_loop = False
     else:
@@ -109,7 +110,7 @@ def build_inputs(scenario: Scenario, seed: int | np.random.SeedSequence | None =
         inner = registry.inner_law(registry.DEFAULT_INNER)
         og = np.zeros(len(outer.gains))
         ig = np.zeros(len(inner.gains))
-        cascade = np.array([1e-4, math.inf, 0.0])
+        cascade = np.array([1e-4, math.inf, 0.0, 0.0])
         schedule = _schedule(ctrl)
         open_loop = True
     ref = scenario.reference

@@ -22,6 +22,9 @@ The step functions' signatures (all arguments tuples of floats, SI units):
         [rad/s²] when ``commands == "acceleration"`` (the cascade applies τ = M̄u + V̄η with Pn)
         or a torque [N m] when ``commands == "torque"``.
     prepare(g, c) -> k: constants computed once per run from the gains (default: none).
+    outer, optional: rates(vm, g, k, x, ref_rates, m, c) -> (v̇_c, ω̇_c), the time derivative
+        of the command along the measured motion, ref_rates = (v̇_d, ω̇_d), c = (t, T,
+        guard_floor): what the cascade's analytic φ̈_d needs (absent: only the filtered one).
 
 vm is ``ddmr.kernel.mvec.PACKED`` in a single run and ``LANEWISE`` over fast mode's lanes (a law
 hands it to ``mvec.each_*`` to evaluate several transcendental values at once, or ignores it);
@@ -184,7 +187,10 @@ class Law:
 
 @dataclass(frozen=True, eq=False)
 class OuterLaw(Law):
-    """A kinematic law: posture error in, commanded body speeds (v_c, ω_c) out."""
+    """A kinematic law: posture error in, commanded body speeds (v_c, ω_c) out. ``rates``: the
+    optional compiled derivative of (v_c, ω_c) (module docstring)."""
+
+    rates: Callable[..., Any] | None = None
 
     kind = "outer"
 

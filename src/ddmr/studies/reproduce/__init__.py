@@ -12,9 +12,10 @@ reproduced.
 
 Modules: ``experiments`` (the runs, the baselines, ``Runs``), ``measures`` (measurements the
 claims share), ``claims_open_loop``, ``claims_tracking``, ``claims_finite_time``,
-``claims_disturbance`` and ``claims_superiority`` (one function per claim), ``claims`` (their
-order, ``CLAIMS``), ``figure_plots`` and ``figures`` (figure specs and rendering), ``runner``
-(``reproduce_thesis``). Importing the package selects no matplotlib backend.
+``claims_disturbance`` and ``claims_superiority`` (one function per claim), ``convergence``
+(the finite-time-or-exponential rule), ``claims`` (their order, ``CLAIMS``), ``sensitivity``
+(the verdicts at other guard floors and bands), ``figure_plots`` and ``figures`` (figure specs
+and rendering), ``runner`` (``reproduce_thesis``). Importing the package selects no matplotlib backend.
 """
 
 from ddmr.studies.reproduce.claims import CLAIMS, evaluate_claims
@@ -39,6 +40,7 @@ from ddmr.studies.reproduce.experiments import (BASELINE_INNER, BASELINE_SCENARI
 from ddmr.studies.reproduce.figures import COMPARISONS, DPI, FIGURES, FigureSpec, render_figures
 from ddmr.studies.reproduce.measures import distance_travelled
 from ddmr.studies.reproduce.runner import Reproduction, reproduce_thesis
+from ddmr.studies.reproduce.sensitivity import GUARD_FLOORS, POS_BANDS, with_sensitivity
 
 __all__ = ["RUNS", "FIGURES", "COMPARISONS", "CLAIMS", "NOTES", "Runs", "Reproduction",
            "run_experiments", "evaluate_claims", "render_figures", "reproduce_thesis",
@@ -50,4 +52,5 @@ __all__ = ["RUNS", "FIGURES", "COMPARISONS", "CLAIMS", "NOTES", "Runs", "Reprodu
            "claim_posture_finite_time", "claim_torque_5_13", "claim_torque_5_20",
            "claim_saturation", "claim_disturbance_recovery", "claim_velocity_recovery",
            "claim_wheel_rejection", "claim_matched", "claim_chattering",
-           "claim_superior_convergence", "claim_superior_precision", "claim_less_chattering"]
+           "claim_superior_convergence", "claim_superior_precision", "claim_less_chattering",
+           "GUARD_FLOORS", "POS_BANDS", "with_sensitivity"]

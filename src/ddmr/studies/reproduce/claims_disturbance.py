@@ -8,7 +8,8 @@ import numpy as np
 from ddmr.analysis.metrics import tracking_errors
 from ddmr.analysis.report import Claim
 from ddmr.studies.reproduce.experiments import Runs
-from ddmr.studies.reproduce.measures import enter_and_stay, verdict, window, within_bands
+from ddmr.studies.reproduce.measures import (GUARD, HEAD_BAND, POS_BAND, band_text, choices,
+                                             enter_and_stay, verdict, window, within_bands)
 
 __all__ = ["claim_disturbance_recovery", "claim_velocity_recovery", "claim_wheel_rejection",
            "claim_matched", "claim_chattering"]
@@ -17,7 +18,7 @@ __all__ = ["claim_disturbance_recovery", "claim_velocity_recovery", "claim_wheel
 def claim_disturbance_recovery(runs: Runs) -> Claim:
     r = runs["disturbed"]
     ext = r.scenario.disturbance.external
-    inside = within_bands(r)
+    inside = within_bands(runs, r)
     pos, head = tracking_errors(r)
     windows = ((ext.t_on_right, ext.t_on_left), (ext.t_on_left, r.t[-1]))
     entries, peaks = [], []
@@ -32,14 +33,15 @@ def claim_disturbance_recovery(runs: Runs) -> Claim:
         "→ 0 after each onset", f"peak errors {peaks[0][0] * 100:.2f} cm / {peaks[0][1]:.3f} rad "
         f"in 3-5 s, {peaks[1][0] * 100:.2f} cm / {peaks[1][1]:.3f} rad in 5-10 s; final "
         f"{pos[-1] * 100:.2f} cm / {head[-1]:.3f} rad", verdict(ok),
-        "after each onset the errors re-enter the 1 cm / 0.01 rad band and keep it until the next "
-        "onset or the end",
+        f"after each onset the errors re-enter the {band_text(runs)} band and keep it until the "
+        "next onset or the end",
         "The external torque (σ = 3.16 N m ≈ 73 rad/s² at the wheel) exceeds ρ_max + σ = 10.5 "
         "rad/s², so sliding is lost while it acts; the error stays bounded at the centimetre / "
         "few-centiradian level but does not return to zero.",
         {"entry_after_right_onset_s": entries[0], "entry_after_left_onset_s": entries[1],
          "peak_pos_3_5_m": peaks[0][0], "peak_head_3_5_rad": peaks[0][1],
-         "peak_pos_5_10_m": peaks[1][0], "peak_head_5_10_rad": peaks[1][1]})
+         "peak_pos_5_10_m": peaks[1][0], "peak_head_5_10_rad": peaks[1][1]},
+        choices(runs, POS_BAND, HEAD_BAND, GUARD, disturbance_seed="0"))
 
 
 def _rms_velocity_error(runs: Runs, key: str, t0: float) -> tuple[float, float]:
@@ -63,7 +65,8 @@ def claim_velocity_recovery(runs: Runs) -> Claim:
         f"RMS velocity error after {t0:g} s ≤ {tol} m/s and ≤ {tol} rad/s",
         "The velocity error follows the held Gaussian torque for as long as it acts.",
         {"rms_v_err_mps": dv, "rms_w_err_radps": dw, "rms_v_err_undisturbed_mps": uv,
-         "rms_w_err_undisturbed_radps": uw})
+         "rms_w_err_undisturbed_radps": uw},
+        choices(runs, GUARD, tolerance=f"{tol} m/s, {tol} rad/s RMS", window=f"from {t0:g} s"))
 
 
 def claim_wheel_rejection(runs: Runs) -> Claim:
@@ -81,7 +84,8 @@ def claim_wheel_rejection(runs: Runs) -> Claim:
         f"(undisturbed {peak_u:.1e} rad)", verdict(peak <= tol),
         f"max wheel-angle error after the left onset + 0.5 s ≤ {tol} rad",
         "Rejected only in part: the error stays bounded but well outside the undisturbed level.",
-        {"peak_wheel_error_rad": peak, "peak_wheel_error_undisturbed_rad": peak_u})
+        {"peak_wheel_error_rad": peak, "peak_wheel_error_undisturbed_rad": peak_u},
+        choices(runs, GUARD, tolerance=f"{tol} rad", window="from the left onset + 0.5 s"))
 
 
 def claim_matched(runs: Runs) -> Claim:
@@ -97,7 +101,8 @@ def claim_matched(runs: Runs) -> Claim:
         f"heading {dth:.1e} rad", verdict(peak <= tol),
         f"max |p_matched − p_undisturbed| ≤ {tol * 1e3:g} mm over the whole run",
         "|ρ| = 1 rad/s² < ρ_max + σ: the reaching law dominates it, as designed.",
-        {"max_path_difference_m": peak, "max_heading_difference_rad": dth})
+        {"max_path_difference_m": peak, "max_heading_difference_rad": dth},
+        choices(runs, GUARD, tolerance=f"{tol * 1e3:g} mm"))
 
 
 def _chattering_row(runs: Runs, key: str) -> tuple[float, float, float, float]:
@@ -130,4 +135,6 @@ def claim_chattering(runs: Runs) -> Claim:
         "measurable in simulation.",
         {"switching_rate_disturbed_per_s": d[0], "switching_rate_undisturbed_per_s": u[0],
          "spectral_share_undisturbed": u[1], "spectral_share_disturbed": d[1],
-         "chattering_index_undisturbed_Nm_per_s": u[2]})
+         "chattering_index_undisturbed_Nm_per_s": u[2]},
+        choices(runs, GUARD, tolerance=f"{rate_tol:g} switches/s and {share_tol:.0%} of the "
+                "power above 50 Hz"))

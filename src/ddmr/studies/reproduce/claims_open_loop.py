@@ -8,7 +8,7 @@ import numpy as np
 
 from ddmr.analysis.report import Claim
 from ddmr.studies.reproduce.experiments import THESIS_DISTANCE_M, Runs
-from ddmr.studies.reproduce.measures import verdict
+from ddmr.studies.reproduce.measures import choices, verdict
 
 __all__ = ["claim_distance", "claim_speed", "claim_straight", "claim_backward", "claim_turning"]
 
@@ -25,7 +25,8 @@ def claim_distance(runs: Runs) -> Claim:
         f"|measured − 72| / 72 ≤ {tol:.0%} (reading precision of a plot)",
         f"Off by {rel:.1%}; 72 m is a reading of the thesis plot, the exact value is "
         "½·v̇·t² with v̇ = 2τ/(r(m + 2I_w/r²)) = 1.418 m/s².",
-        {"distance_m": dist, "relative_error": rel})
+        {"distance_m": dist, "relative_error": rel},
+        choices(runs, tolerance=f"±{tol:.0%} of 72 m"))
 
 
 def claim_speed(runs: Runs) -> Claim:
@@ -43,7 +44,8 @@ def claim_speed(runs: Runs) -> Claim:
         "Under constant torque the speed grows linearly (1.418 m/s²) to 14.18 m/s at 10 s; even "
         "the mean speed (distance / 10 s) is 7.09 m/s, and the thesis's own 72 m in 10 s is "
         "7.2 m/s, neither 7.5.",
-        {"speed_end_mps": v_end, "mean_speed_mps": v_mean})
+        {"speed_end_mps": v_end, "mean_speed_mps": v_mean},
+        choices(runs, tolerance=f"±{tol:.0%} of 7.5 m/s"))
 
 
 def claim_straight(runs: Runs) -> Claim:
@@ -56,7 +58,7 @@ def claim_straight(runs: Runs) -> Claim:
         "equal torques: angular velocity, y and θ stay zero; the robot accelerates along x only",
         "ω = 0, y = 0, θ = 0", f"max(|ω|, |y|, |θ|) = {dev:.2e}", verdict(dev <= tol),
         f"all ≤ {tol:g}", "The two wheels get equal torques and the robot is symmetric.",
-        {"max_deviation": dev})
+        {"max_deviation": dev}, choices(runs, tolerance=f"{tol:g}"))
 
 
 def claim_backward(runs: Runs) -> Claim:
@@ -70,7 +72,8 @@ def claim_backward(runs: Runs) -> Claim:
         "open-loop-backward", "5.5", "−0.78 N m: the robot moves back the same ≈ 72 m",
         "≈ 72 m backwards", f"x(10 s) = {b.signal('x')[-1]:.3f} m; |x_fwd + x_back| ≤ {mirror:.1e}",
         verdict(ok), f"mirror image of the forward run (≤ 1e-9 m) and within {tol:.0%} of 72 m",
-        "The model is odd in the torque from rest.", {"distance_m": dist, "mirror_error_m": mirror})
+        "The model is odd in the torque from rest.", {"distance_m": dist, "mirror_error_m": mirror},
+        choices(runs, tolerance=f"±{tol:.0%} of 72 m, mirror 1e-9 m"))
 
 
 def claim_turning(runs: Runs) -> Claim:
@@ -85,4 +88,5 @@ def claim_turning(runs: Runs) -> Claim:
         f"{th_cw:.2f} rad (left); paths mirror to {mirror:.1e} m",
         verdict(ok), "θ(10 s) > 0 for the right wheel, < 0 for the left, mirrored paths (1e-9 m)",
         "Driving one wheel yaws the robot towards the other wheel.",
-        {"theta_end_right_only_rad": th_ccw, "theta_end_left_only_rad": th_cw})
+        {"theta_end_right_only_rad": th_ccw, "theta_end_left_only_rad": th_cw},
+        choices(runs, tolerance="mirror 1e-9 m"))

@@ -11,7 +11,7 @@ from ddmr.analysis.fmt import number
 from ddmr.analysis.report import Claim
 from ddmr.studies.reproduce.experiments import (BASELINE_INNER, BASELINE_SCENARIOS, RUNS, Runs,
                                                 baseline_key)
-from ddmr.studies.reproduce.measures import verdict
+from ddmr.studies.reproduce.measures import GUARD, POS_BAND, choices, verdict
 
 __all__ = ["claim_superior_convergence", "claim_superior_precision", "claim_less_chattering"]
 
@@ -65,7 +65,8 @@ def _summary(table: Table, unit: str) -> str:
 
 
 def _superiority_claim(runs: Runs, cid: str, claim: str, thesis_value: str, label: str,
-                       unit: str, metric: Metric, resolution: float, why_word: str) -> Claim:
+                       unit: str, metric: Metric, resolution: float, why_word: str,
+                       band: bool = False) -> Claim:
     """The thesis is "better" on ``metric`` (lower is better) if it is no worse than every
     baseline inner law on every scenario, within ``resolution``."""
     if baseline_key(BASELINE_SCENARIOS[0], next(iter(BASELINE_INNER))) not in runs.metrics:
@@ -86,7 +87,10 @@ def _superiority_claim(runs: Runs, cid: str, claim: str, thesis_value: str, labe
         f"{number(resolution, 2, unit=unit, missing='none')} of or better than every baseline "
         f"({', '.join(BASELINE_INNER)}) on every scenario "
         f"({', '.join(RUNS[k][0] for k in BASELINE_SCENARIOS)}), all under the thesis outer law",
-        f"beaten by: {worst}. {why_word}", measured)
+        f"beaten by: {worst}. {why_word}", measured,
+        choices(runs, GUARD, *((POS_BAND,) if band else ()),
+                resolution=number(resolution, 2, unit=unit, missing="none"),
+                baseline_gains="their documented defaults"))
 
 
 def _worse_wheel(m: dict[str, Any], name: str, suffix: str = "") -> float | None:
@@ -98,10 +102,10 @@ def _worse_wheel(m: dict[str, Any], name: str, suffix: str = "") -> float | None
 def claim_superior_convergence(runs: Runs) -> Claim:
     return _superiority_claim(
         runs, "superior-convergence", "faster convergence than earlier sliding-mode designs",
-        "faster", "time to enter and stay within 1 cm", "s",
+        "faster", f"time to enter and stay within {runs.pos_band * 100:g} cm", "s",
         lambda m: m.get("time_position_within"), 1e-3,
         "Same outer law, plant, scenarios and seeds: the differences come from the inner loop "
-        "alone.")
+        "alone.", band=True)
 
 
 def claim_superior_precision(runs: Runs) -> Claim:

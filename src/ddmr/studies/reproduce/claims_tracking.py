@@ -7,8 +7,9 @@ import numpy as np
 
 from ddmr.analysis.fmt import number
 from ddmr.analysis.report import Claim
-from ddmr.studies.reproduce.experiments import POS_BAND_M, SATURATION_NM, Runs
-from ddmr.studies.reproduce.measures import (distance_travelled, enter_and_stay,
+from ddmr.studies.reproduce.experiments import SATURATION_NM, Runs
+from ddmr.studies.reproduce.measures import (GUARD, HEAD_BAND, POS_BAND, choices,
+                                             distance_travelled, enter_and_stay,
                                              first_period_torque, peak_after_first, verdict)
 
 __all__ = ["claim_tracking", "claim_two_metres", "claim_torque_5_13", "claim_torque_5_20",
@@ -27,10 +28,11 @@ def claim_tracking(runs: Runs) -> Claim:
         "from each start the tracking errors approach zero ('perfect tracking')", "→ 0",
         f"worst final errors {pos:.2e} m, {head:.2e} rad over the four starts",
         verdict(ok), f"final position error ≤ {tol_p:g} m and heading ≤ {tol_h:g} rad, every "
-        "start entering the 1 cm band for good",
+        f"start entering the {runs.pos_band * 100:g} cm band for good",
         "Errors settle at the 10 µm level; exact zero is not reached by a sampled controller.",
         {"worst_final_position_error_m": pos, "worst_final_heading_error_rad": head,
-         **{f"time_within_{k}_s": v for k, v in times.items()}})
+         **{f"time_within_{k}_s": v for k, v in times.items()}},
+        choices(runs, GUARD, POS_BAND, tolerance=f"{tol_p:g} m, {tol_h:g} rad"))
 
 
 def _reach_path(runs: Runs, key: str) -> tuple[float | None, float | None, float | None]:
@@ -43,7 +45,7 @@ def _reach_path(runs: Runs, key: str) -> tuple[float | None, float | None, float
     ref = r.scenario.reference
     off_circle = np.abs(np.hypot(r.signal("x") - ref.center_x, r.signal("y") - ref.center_y)
                         - ref.radius)
-    t_c = enter_and_stay(r.t, off_circle <= POS_BAND_M)
+    t_c = enter_and_stay(r.t, off_circle <= runs.pos_band)
     path_c = None if t_c is None else float(s[np.searchsorted(r.t, t_c - 1e-12)])
     return t_in, path_in, path_c
 
@@ -60,13 +62,14 @@ def claim_two_metres(runs: Runs) -> Claim:
         "the robot reaches the desired trajectory after moving nearly 2 m", "≈ 2 m",
         f"from (0,0,0): {p0_s} travelled (band entered at {t0_s}); from (2,1,π/6): {p1_s}",
         verdict(ok),
-        f"path length before entering (and keeping) the 1 cm position band within ±{tol} m of "
-        "2 m, for the caption's start (0, 0, 0)",
-        f"Being within 1 cm of the circle, wherever the reference is, takes {c0_s} from (0,0,0) "
+        f"path length before entering (and keeping) the {runs.pos_band * 100:g} cm position band "
+        f"within ±{tol} m of 2 m, for the caption's start (0, 0, 0)",
+        f"Being within {runs.pos_band * 100:g} cm of the circle, wherever the reference is, takes {c0_s} from (0,0,0) "
         f"and {c1_s} from (2,1,π/6): also not 2 m. The straight-line distance from (0,0) to the "
         "circle is only 0.41 m.",
         {"path_to_band_origin_m": p0, "time_to_band_origin_s": t0, "path_to_band_2_1_30_m": p1,
-         "path_to_circle_origin_m": c0, "path_to_circle_2_1_30_m": c1})
+         "path_to_circle_origin_m": c0, "path_to_circle_2_1_30_m": c1},
+        choices(runs, POS_BAND, GUARD, tolerance=f"±{tol} m of 2 m"))
 
 
 def _torque_claim(runs: Runs, key: str, cid: str, figure: str, start: str) -> Claim:
@@ -88,7 +91,8 @@ def _torque_claim(runs: Runs, key: str, cid: str, figure: str, start: str) -> Cl
         "torque answers in one 1 ms period. A 150 N m actuator limit changes little: see the "
         "saturation claim and comparison.",
         {"first_period_torque_Nm": first, "peak_after_first_Nm": after,
-         "peak_from_0.1s_Nm": late})
+         "peak_from_0.1s_Nm": late},
+        choices(runs, GUARD, tolerance=f"±{tol:.0%} of 150 N m"))
 
 
 def claim_torque_5_13(runs: Runs) -> Claim:
@@ -109,19 +113,21 @@ def claim_saturation(runs: Runs) -> Claim:
     r = runs[sat]
     at_limit = float(np.mean(np.max(np.abs(r.tau), axis=1) >= SATURATION_NM - 1e-9)
                      * r.scenario.sim.t_final)
-    ok = t_sat is not None and t_free is not None and t_sat <= t_free + tol and err <= POS_BAND_M
+    ok = (t_sat is not None and t_free is not None and t_sat <= t_free + tol
+          and err <= runs.pos_band)
     sat_s, free_s = (number(x, 4, unit="s", missing="none") for x in (t_sat, t_free))
     return Claim(
         "saturation-150", "5.13, 5.20",
         "150 N m of torque suffices to track (what the '≈ 150 N m' would take)",
         "≤ 150 N m", f"with |τ| ≤ 150 N m: band entered at {sat_s} (unlimited {free_s}), "
         f"{at_limit:.3f} s spent at the limit, final error {err:.1e} m", verdict(ok),
-        f"a 150 N m limit delays entry into the 1 cm band by ≤ {tol} s and keeps the final error "
-        "within it (start (0, 0, 0))",
+        f"a 150 N m limit delays entry into the {runs.pos_band * 100:g} cm band by ≤ {tol} s and "
+        "keeps the final error within it (start (0, 0, 0))",
         "The large first-period torque is a transient of the unlimited computed-torque law; a "
         "150 N m actuator still tracks.",
         {"time_within_saturated_s": t_sat, "time_within_unlimited_s": t_free,
-         "time_at_limit_s": at_limit, "final_position_error_saturated_m": err})
+         "time_at_limit_s": at_limit, "final_position_error_saturated_m": err},
+        choices(runs, GUARD, POS_BAND, HEAD_BAND, tolerance=f"{tol} s of delay"))
 
 
 def _late_mean_velocity(runs: Runs, key: str) -> tuple[float, float]:
@@ -145,4 +151,5 @@ def claim_velocity_2(runs: Runs) -> Claim:
         "Table 5.2 is inconsistent: x_d = 1 + cos t gives v_d = ω_d = 1. Only Ω = 2 gives 2 m/s "
         f"and 2 rad/s, and there the claim {'holds' if ok2 else 'fails too'}.",
         {"v_omega1_mps": v1, "w_omega1_radps": w1, "v_omega2_mps": v2, "w_omega2_radps": w2,
-         "omega2_within_tolerance": float(ok2)})
+         "omega2_within_tolerance": float(ok2)},
+        choices(runs, GUARD, tolerance=f"±{tol:.0%} of 2, last 2 s"))

@@ -9,7 +9,7 @@ each), then adds ``BASELINE_INNER`` under the thesis outer law on ``BASELINE_SCE
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ddmr.analysis.metrics import compute_metrics
@@ -19,12 +19,15 @@ from ddmr.sim import SimResult, simulate
 
 __all__ = ["RUNS", "NOTES", "Runs", "run_experiments", "POS_BAND_M", "HEAD_BAND_RAD",
            "THESIS_DISTANCE_M", "SATURATION_NM", "BASELINE_INNER", "BASELINE_SCENARIOS",
-           "baseline_key", "run_baselines", "with_baseline_controller"]
+           "baseline_key", "run_baselines", "with_baseline_controller", "OPEN_LOOP_RUNS",
+           "DEFAULT_GUARD_FLOOR"]
 
 POS_BAND_M = 0.01  # [m] "on the trajectory" band, the metrics' default
 HEAD_BAND_RAD = 0.01  # [rad]
 THESIS_DISTANCE_M = 72.0  # [m] Fig 5.4 text
 SATURATION_NM = 150.0  # [N m] the thesis's "about 150 N m", used as an actuator limit
+DEFAULT_GUARD_FLOOR = 1e-4  # [rad] the scenarios' guard floor (CascadeController.guard_floor)
+OPEN_LOOP_RUNS = ("forward", "backward", "ccw", "cw")  # no controller: no guard floor
 
 # key -> (built-in scenario, --set overrides, what it is for)
 RUNS: dict[str, tuple[str, tuple[str, ...], str]] = {
@@ -99,10 +102,15 @@ BASELINE_SCENARIOS = ("circle_origin", "circle_2_1_30", "circle_1_0_60", "circle
 
 @dataclass
 class Runs:
-    """The results and metrics of every run in ``RUNS``."""
+    """The results and metrics of every run in ``RUNS``, with the choices they were made and
+    measured with: the position band [m] and heading band [rad] ("on the trajectory"), and the
+    guard floor [rad] of every closed-loop run."""
 
     results: dict[str, SimResult]
     metrics: dict[str, dict[str, Any]]
+    pos_band: float = POS_BAND_M
+    head_band: float = HEAD_BAND_RAD
+    guard_floor: float = DEFAULT_GUARD_FLOOR
 
     def __getitem__(self, key: str) -> SimResult:
         return self.results[key]
@@ -110,20 +118,36 @@ class Runs:
     def m(self, key: str, name: str) -> Any:
         return self.metrics[key][name]
 
+    def remeasured(self, pos_band: float) -> Runs:
+        """The same results measured with position band ``pos_band`` [m] (no simulation)."""
+        out = replace(self, results=dict(self.results), metrics={}, pos_band=pos_band)
+        for key, result in self.results.items():
+            _measure(out, key, result)
+        return out
+
 
 def _measure(runs: Runs, key: str, result: SimResult) -> None:
     runs.results[key] = result
-    runs.metrics[key] = compute_metrics(result, pos_tol=POS_BAND_M, head_tol=HEAD_BAND_RAD)
+    runs.metrics[key] = compute_metrics(result, pos_tol=runs.pos_band, head_tol=runs.head_band)
 
 
-def run_experiments(keys: tuple[str, ...] | None = None) -> Runs:
-    """Simulate the runs of ``RUNS`` (all by default, then also the baselines of
-    ``BASELINE_INNER`` on ``BASELINE_SCENARIOS``) and measure each."""
-    runs = Runs({}, {})
+def _overrides(key: str, guard_floor: float) -> tuple[str, ...]:
+    """Run ``key``'s overrides, with the guard floor when it is not the scenarios' own."""
+    extra = () if key in OPEN_LOOP_RUNS or guard_floor == DEFAULT_GUARD_FLOOR else (
+        f"controller.guard_floor={guard_floor!r}",)
+    return RUNS[key][1] + extra
+
+
+def run_experiments(keys: tuple[str, ...] | None = None, *,
+                    guard_floor: float = DEFAULT_GUARD_FLOOR,
+                    baselines: bool | None = None) -> Runs:
+    """Simulate the runs of ``RUNS`` (all by default) with ``guard_floor`` [rad] in every
+    closed-loop run, then the baselines of ``BASELINE_INNER`` on ``BASELINE_SCENARIOS``
+    (``baselines``; default: when all runs are simulated), and measure each."""
+    runs = Runs({}, {}, guard_floor=guard_floor)
     for key in keys or tuple(RUNS):
-        name, overrides, _ = RUNS[key]
-        _measure(runs, key, simulate(load_scenario(name, overrides)))
-    if keys is None:
+        _measure(runs, key, simulate(load_scenario(RUNS[key][0], _overrides(key, guard_floor))))
+    if keys is None if baselines is None else baselines:
         run_baselines(runs)
     return runs
 
@@ -135,10 +159,10 @@ def baseline_key(scenario_key: str, inner: str) -> str:
 
 def with_baseline_controller(scenario: Scenario, name: str) -> Scenario:
     """``scenario`` with its ``[controller]`` replaced by registered controller ``name`` at its
-    default gains, keeping the scenario's ``torque_limit`` (when finite) and ``model`` (when
-    set)."""
+    default gains, keeping the scenario's ``guard_floor``, ``torque_limit`` (when finite) and
+    ``model`` (when set)."""
     old = scenario.controller
-    options: dict[str, Any] = {}
+    options: dict[str, Any] = {"guard_floor": old.guard_floor}
     limit = getattr(old, "torque_limit", math.inf)
     if math.isfinite(limit):
         options["torque_limit"] = limit

@@ -1,5 +1,6 @@
 """The figures the library's plots do not draw: two runs' velocities side by side (Fig 5.10 with
-the Ω = 2 run) and the start-up of several runs (the comparisons). Both build a
+the Ω = 2 run), the start-up of several runs (the comparisons), the velocity and wheel-angle
+errors the Fig 5.18 and 5.19 verdicts rest on, and the mark of a diverged run. Each builds a
 ``matplotlib.figure.Figure`` directly, so no pyplot backend is involved."""
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from matplotlib.figure import Figure
 from ddmr.analysis.metrics import tracking_errors
 from ddmr.sim import SimResult
 
-__all__ = ["velocity_pair", "start_overlay"]
+__all__ = ["velocity_pair", "start_overlay", "velocity_errors", "wheel_errors", "mark_diverged"]
 
 
 def velocity_pair(a: SimResult, b: SimResult, labels: tuple[str, str]) -> Figure:
@@ -60,3 +61,71 @@ def start_overlay(results: list[SimResult], labels: list[str], *, t_max: float =
                 ax.axhline(sign * limit, color="0.4", ls=":", lw=1.0)
     axes[0].legend(fontsize=7)
     return fig
+
+
+def _error_panel(ax, results: list[SimResult], labels: list[str], error, ylabel: str,
+                 tol: float, t0: float) -> None:
+    """|error(r)| of each run on a log axis with the verdict's tolerance and window start."""
+    for i, (r, label) in enumerate(zip(results, labels)):
+        ax.semilogy(r.t, np.abs(error(r)) + 1e-12, color=f"C{i}", lw=0.8, label=label)
+    ax.axhline(tol, color="0.3", ls="--", lw=1.0, label=f"tolerance {tol:g}")
+    ax.axvline(t0, color="0.5", ls=":", lw=1.0, label=f"verdict window from {t0:g} s")
+    ax.set_ylabel(ylabel)
+    ax.set_xlabel("t [s]")
+    ax.grid(True, alpha=0.3)
+
+
+def velocity_errors(disturbed: SimResult, undisturbed: SimResult, *, tol: float = 0.01,
+                    t0: float = 5.5) -> Figure:
+    """Fig 5.18 with what its verdict measures: v against v_c and ω against ω_c (top), then
+    |v_c − v| [m/s] and |ω_c − ω| [rad/s] of the disturbed and the undisturbed run on log axes
+    with the tolerance ``tol`` and the start ``t0`` [s] of the window the verdict reads."""
+    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    runs, labels = [disturbed, undisturbed], ["disturbed", "undisturbed"]
+    for col, (act, cmd, unit) in enumerate((("v", "v_c", "m/s"), ("omega", "omega_c", "rad/s"))):
+        sym, csym = ("v", "v_c") if act == "v" else ("ω", "ω_c")
+        ax = axes[0, col]
+        ax.plot(disturbed.t, disturbed.signal(act), lw=0.8, label=f"{sym} (disturbed)")
+        ax.plot(disturbed.t, disturbed.signal(cmd), "--", lw=0.8, label=f"{csym} commanded")
+        lo, hi = np.percentile(np.concatenate([disturbed.signal(act), disturbed.signal(cmd)]),
+                               [1, 99])
+        ax.set_ylim(lo - 0.2 * (hi - lo) - 0.1, hi + 0.2 * (hi - lo) + 0.1)
+        ax.set_ylabel(f"{sym} [{unit}]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+        _error_panel(axes[1, col], runs, labels, lambda r, a=act, c=cmd: r.signal(c) - r.signal(a),
+                     f"|{csym} − {sym}| [{unit}]", tol, t0)
+    axes[1, 0].legend(fontsize=7, loc="lower left")
+    return fig
+
+
+def wheel_errors(disturbed: SimResult, undisturbed: SimResult, *, tol: float = 0.01,
+                 t0: float = 5.5) -> Figure:
+    """Fig 5.19 with what its verdict measures: φ against φ_d per wheel (top), then |e_r| and
+    |e_l| [rad] of the disturbed and the undisturbed run on log axes with the tolerance ``tol``
+    [rad] and the start ``t0`` [s] of the verdict's window."""
+    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    for col, wheel in enumerate(("r", "l")):
+        ax = axes[0, col]
+        ax.plot(disturbed.t, disturbed.signal(f"phi_{wheel}"), lw=0.8, label=f"φ_{wheel}")
+        ax.plot(disturbed.t, disturbed.signal(f"phi_{wheel}_d"), "--", lw=0.8,
+                label=f"φ_{wheel}d")
+        ax.set_ylabel(f"φ_{wheel} [rad]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+        _error_panel(axes[1, col], [disturbed, undisturbed], ["disturbed", "undisturbed"],
+                     lambda r, w=wheel: r.signal(f"e_{w}"), f"|e_{wheel}| [rad]", tol, t0)
+    axes[1, 0].legend(fontsize=7, loc="lower left")
+    return fig
+
+
+def mark_diverged(fig: Figure, results: list[SimResult], labels: list[str]) -> bool:
+    """Write, under the axes of ``fig``, which of ``results`` diverged (signal, time); True if
+    any did."""
+    lines = [f"DIVERGED ({label}): {r.divergence.message()}" for r, label in zip(results, labels)
+             if r.divergence is not None]
+    if lines:
+        fig.supxlabel("\n".join(lines), color="#b00020", fontsize=8, fontweight="bold")
+    return bool(lines)

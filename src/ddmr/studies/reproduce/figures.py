@@ -3,27 +3,34 @@ from the runs, and their rendering to PNG bytes with captions for the report.
 
 ``FIGURES`` holds one ``FigureSpec`` per reproduced thesis figure (Figs 5.1 and 5.8 are Simulink
 block diagrams and are left out); ``COMPARISONS`` the ``cmp_*.png`` overlays. Figures are
-``matplotlib.figure.Figure`` objects saved without pyplot, so rendering needs no backend.
+``matplotlib.figure.Figure`` objects saved without pyplot, so rendering needs no backend; each
+gets a constrained layout and a title wrapped to the figure's width, and a run that diverged is
+named under the axes. ``build_figures`` gives the figures, ``render_figures`` their PNGs.
 """
 
 from __future__ import annotations
 
 import io
-from collections.abc import Callable
-from dataclasses import dataclass
+import textwrap
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
 
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ddmr.analysis import overlays, plots
 from ddmr.analysis.fmt import number
 from ddmr.analysis.report import FigureEntry
-from ddmr.studies.reproduce.experiments import SATURATION_NM, Runs
-from ddmr.studies.reproduce.figure_plots import start_overlay, velocity_pair
+from ddmr.studies.reproduce.experiments import RUNS, SATURATION_NM, Runs
+from ddmr.studies.reproduce.figure_plots import (mark_diverged, start_overlay, velocity_errors,
+                                                 velocity_pair, wheel_errors)
 from ddmr.studies.reproduce.measures import first_period_torque, late_wheel_error, peak_after_first
 
-__all__ = ["DPI", "FigureSpec", "FIGURES", "COMPARISONS", "render_figures"]
+__all__ = ["DPI", "FigureSpec", "FIGURES", "COMPARISONS", "FIGURE_RUNS", "render_figures",
+           "build_figures"]
 
 DPI = 110
+RUNS_LABEL = {key: name for key, (name, _, _) in RUNS.items()}  # run key -> built-in scenario
 
 
 @dataclass(frozen=True)
@@ -114,12 +121,16 @@ FIGURES: tuple[FigureSpec, ...] = (
                "external disturbance.",
                "The velocity error is disturbed by the random torque but abruptly returns to zero; "
                "robust to the matched uncertainty.",
-               "Run thesis-disturbed: v, ω against the commanded v_c, ω_c.",
-               lambda R: plots.plot_velocities(R["disturbed"])),
+               "Run thesis-disturbed: v, ω against the commanded v_c, ω_c; below, the velocity "
+               "errors |v_c − v|, |ω_c − ω| the verdict measures (log axis, beside the "
+               "undisturbed run), with its 0.01 tolerance and its window from 5.5 s.",
+               lambda R: velocity_errors(R["disturbed"], R["undisturbed"])),
     FigureSpec("fig5_19.png", "Fig 5.19", "Rotational position of each wheels under disturbances",
                "The inner controller rejects both disturbances after 3 s and 5 s.",
-               "Run thesis-disturbed: wheel angles φ against φ_d.",
-               lambda R: plots.plot_wheel_rotations(R["disturbed"])),
+               "Run thesis-disturbed: wheel angles φ against φ_d; below, the wheel-angle errors "
+               "|e_r|, |e_l| the verdict measures (log axis, beside the undisturbed run), with "
+               "its 0.01 rad tolerance and its window from 5.5 s.",
+               lambda R: wheel_errors(R["disturbed"], R["undisturbed"])),
     FigureSpec("fig5_20.png", "Fig 5.20", "Torque both wheels under uncertainty and external "
                "disturbances",
                "A starting magnitude of 150 N m on both wheels; high-frequency torque while the "
@@ -136,6 +147,20 @@ FIGURES: tuple[FigureSpec, ...] = (
                "axis, linear within ±0.1).",
                lambda R: plots.plot_sliding(R["disturbed"])),
 )
+
+
+# the runs each thesis figure draws (to name those that diverged)
+FIGURE_RUNS: dict[str, tuple[str, ...]] = {
+    "fig5_02.png": ("forward",), "fig5_03.png": ("forward",), "fig5_04.png": ("forward",),
+    "fig5_05.png": ("backward",), "fig5_06.png": ("ccw",), "fig5_07.png": ("cw",),
+    "fig5_09.png": ("circle_2_1_30",), "fig5_10.png": ("circle_2_1_30", "circle_omega2"),
+    "fig5_11.png": ("circle_origin", "circle_2_1_30"), "fig5_12.png": ("circle_2_1_30",),
+    "fig5_13.png": ("circle_2_1_30",), "fig5_14.png": ("circle_1_0_60",),
+    "fig5_15.png": ("circle_1_0_60",), "fig5_16.png": ("circle_1_1",),
+    "fig5_17.png": ("disturbed",), "fig5_18.png": ("disturbed", "undisturbed"),
+    "fig5_19.png": ("disturbed", "undisturbed"), "fig5_20.png": ("disturbed",),
+    "fig5_21.png": ("disturbed",), "fig5_22.png": ("disturbed",),
+}
 
 
 def _comparison_text(runs: Runs, keys: tuple[str, ...], labels: tuple[str, ...]) -> str:
@@ -177,8 +202,32 @@ COMPARISONS: tuple[tuple[str, str, str, tuple[str, ...], tuple[str, ...], Callab
 
 
 def _titled(fig: Figure, title: str) -> Figure:
-    fig.suptitle(title, fontsize=10)
+    """``fig`` with a constrained layout and ``title`` wrapped until it fits the width."""
+    if fig.canvas is None or not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    fig.set_layout_engine("constrained")
+    width = len(title)
+    text = fig.suptitle(title, fontsize=10)
+    renderer = fig.canvas.get_renderer()
+    while width > 20 and text.get_window_extent(renderer).width > 0.96 * fig.bbox.width:
+        width = int(width * 0.85)
+        text.set_text(textwrap.fill(title, width))
     return fig
+
+
+def build_figures(runs: Runs) -> Iterator[tuple[FigureEntry, Figure]]:
+    """Every thesis figure, then every comparison, as (entry without PNG, titled figure)."""
+    for spec in FIGURES:
+        fig = _titled(spec.render(runs), f"{spec.number} (reproduced): {spec.caption}")
+        keys = FIGURE_RUNS[spec.file]
+        mark_diverged(fig, [runs[k] for k in keys], [RUNS_LABEL.get(k, k) for k in keys])
+        yield FigureEntry(spec.file, spec.number, spec.caption, spec.thesis_says, spec.ours,
+                          b""), fig
+    for file, title, says, keys, labels, plot in COMPARISONS:
+        fig = _titled(plot([runs[k] for k in keys], list(labels)), title)
+        mark_diverged(fig, [runs[k] for k in keys], list(labels))
+        yield FigureEntry(file, "Comparison", title, says, _comparison_text(runs, keys, labels),
+                          b""), fig
 
 
 def _png(fig: Figure, dpi: int) -> bytes:
@@ -190,14 +239,5 @@ def _png(fig: Figure, dpi: int) -> bytes:
 
 def render_figures(runs: Runs, *, dpi: int = DPI) -> tuple[list[FigureEntry], list[FigureEntry]]:
     """(thesis figures, comparison figures) as PNG bytes with their captions."""
-    figures = []
-    for spec in FIGURES:
-        fig = _titled(spec.render(runs), f"{spec.number} (reproduced): {spec.caption}")
-        figures.append(FigureEntry(spec.file, spec.number, spec.caption, spec.thesis_says,
-                                   spec.ours, _png(fig, dpi)))
-    comparisons = []
-    for file, title, says, keys, labels, plot in COMPARISONS:
-        fig = _titled(plot([runs[k] for k in keys], list(labels)), title)
-        comparisons.append(FigureEntry(file, "Comparison", title, says,
-                                       _comparison_text(runs, keys, labels), _png(fig, dpi)))
-    return figures, comparisons
+    entries = [replace(entry, png=_png(fig, dpi)) for entry, fig in build_figures(runs)]
+    return entries[:len(FIGURES)], entries[len(FIGURES):]

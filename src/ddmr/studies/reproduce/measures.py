@@ -1,4 +1,5 @@
-"""Measurements the claims and the comparison captions share, and the verdict word."""
+"""Measurements the claims and the comparison captions share, the choices a verdict rests on,
+and the verdict word."""
 
 from __future__ import annotations
 
@@ -6,10 +7,16 @@ import numpy as np
 
 from ddmr.analysis.metrics import tracking_errors
 from ddmr.sim import SimResult
-from ddmr.studies.reproduce.experiments import HEAD_BAND_RAD, POS_BAND_M, Runs
+from ddmr.analysis.fmt import number
+from ddmr.studies.reproduce.experiments import Runs
 
 __all__ = ["distance_travelled", "enter_and_stay", "window", "within_bands",
-           "first_period_torque", "peak_after_first", "late_wheel_error", "verdict"]
+           "first_period_torque", "peak_after_first", "late_wheel_error", "verdict", "choices",
+           "band_text", "GUARD", "POS_BAND", "HEAD_BAND", "S_BAND"]
+
+# the names of the choices a verdict can rest on (keys of ``Claim.assumptions``)
+GUARD, POS_BAND, HEAD_BAND, S_BAND = ("guard floor", "position band", "heading band",
+                                      "sliding band")
 
 
 def distance_travelled(result: SimResult) -> np.ndarray:
@@ -31,10 +38,25 @@ def window(result: SimResult, t0: float, t1: float) -> np.ndarray:
     return (result.t >= t0 - 1e-12) & (result.t <= t1 + 1e-12)
 
 
-def within_bands(result: SimResult) -> np.ndarray:
-    """Mask of the samples inside both the position and the heading band."""
+def within_bands(runs: Runs, result: SimResult) -> np.ndarray:
+    """Mask of the samples of ``result`` inside both bands of ``runs``."""
     pos, head = tracking_errors(result)
-    return (pos <= POS_BAND_M) & (head <= HEAD_BAND_RAD)
+    return (pos <= runs.pos_band) & (head <= runs.head_band)
+
+
+def band_text(runs: Runs) -> str:
+    """The position / heading band of ``runs``, e.g. "1 cm / 0.01 rad"."""
+    return f"{runs.pos_band * 100:g} cm / {runs.head_band:g} rad"
+
+
+def choices(runs: Runs, *names: str, **tolerances: str) -> dict[str, str]:
+    """``Claim.assumptions``: each named choice (``GUARD``, ``POS_BAND``, ``HEAD_BAND``,
+    ``S_BAND``) with the value ``runs`` used, then the claim's own tolerances (keyword name with
+    underscores for spaces -> text)."""
+    used = {GUARD: f"{runs.guard_floor:g} rad", POS_BAND: number(runs.pos_band, 3, unit="m"),
+            HEAD_BAND: f"{runs.head_band:g} rad", S_BAND: "0.1 (|s| of each surface)"}
+    return {**{n: used[n] for n in names},
+            **{k.replace("_", " "): v for k, v in tolerances.items()}}
 
 
 def first_period_torque(result: SimResult) -> float:

@@ -18,6 +18,7 @@ from ddmr.sim.files import atomic_path, git_commit, jsonable
 from ddmr.studies.reproduce.claims import evaluate_claims
 from ddmr.studies.reproduce.experiments import NOTES, Runs, run_experiments
 from ddmr.studies.reproduce.figures import DPI, render_figures
+from ddmr.studies.reproduce.sensitivity import with_sensitivity
 
 __all__ = ["Reproduction", "reproduce_thesis"]
 
@@ -71,14 +72,19 @@ def _write_files(out: Path, figures: list[FigureEntry], comparisons: list[Figure
 
 
 def reproduce_thesis(out_dir: str | Path, *, dpi: int = DPI,
-                     command: str = "ddmr.studies.reproduce.reproduce_thesis") -> Reproduction:
+                     command: str = "ddmr.studies.reproduce.reproduce_thesis",
+                     sensitivity: bool = True) -> Reproduction:
     """Run chapter 5, write its figures, ``claims.json`` and ``report.html`` into ``out_dir``
-    (created if missing; each file replaced atomically)."""
+    (created if missing; each file replaced atomically). ``sensitivity``: also evaluate every
+    claim at the other guard floors and position bands (``ddmr.studies.reproduce.sensitivity``;
+    a few seconds more)."""
     start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs = run_experiments()
     claims = evaluate_claims(runs)
+    if sensitivity:
+        claims = with_sensitivity(runs, claims)
     figures, comparisons = render_figures(runs, dpi=dpi)
     prov = _provenance(command, start)
     files = _write_files(out, figures, comparisons, claims, prov)
