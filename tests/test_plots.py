@@ -41,12 +41,12 @@ def _eq(line, x, y):
 
 
 def _units_on_axes(fig):
-    """Every panel: a y label with a bracketed unit, a grid, a legend; the bottom panel an
-    x label with a unit; the figure a title."""
+    """Every panel: a y label with a bracketed unit, a grid, a legend (its own, or the
+    figure's below it); the bottom panel an x label with a unit; the figure a title."""
     for ax in fig.axes:
         assert "[" in ax.get_ylabel() and "]" in ax.get_ylabel()
         assert ax.xaxis.get_gridlines()[0].get_visible()
-        assert ax.get_legend() is not None
+        assert ax.get_legend() is not None or fig.legends
     assert "[" in fig.axes[-1].get_xlabel()
     assert fig.axes[0].get_title()
 
@@ -129,20 +129,84 @@ def test_plot_wheel_errors_and_rotations(closed, open_loop):
 
 
 def test_plot_torques_panels(closed):
-    r = closed
+    r = closed  # 1,501 samples: fewer than 4 x BAND_BUCKETS, so every sample is drawn
     fig = plots.plot_torques(r, settle=0.5)
-    full, after, steady = fig.axes
+    full, after, steady, last = fig.axes
     _eq(full.lines[0], r.t, r.tau[:, 0])
     _eq(full.lines[1], r.t, r.tau[:, 1])
     _eq(after.lines[0], r.t[1:], r.tau[1:, 0])
     _eq(after.lines[1], r.t[1:], r.tau[1:, 1])
     k = int(round(0.5 / r.scenario.sim.control_period))
     _eq(steady.lines[0], r.t[k:], r.tau[k:, 0])
+    _eq(last.lines[0], r.t[-50:], r.tau[-50:, 0])
+    _eq(last.lines[1], r.t[-50:], r.tau[-50:, 1])
+    assert last.lines[0].get_drawstyle() == "steps-post"
     # the zoomed panels exclude the first sample's spike from their y-range
     assert after.get_ylim()[1] < abs(r.tau[0, 0])
     lo, hi = steady.get_ylim()
     assert lo <= r.tau[k:].min() and hi >= r.tau[k:].max()
     assert hi - lo < 1.2 * (r.tau[k:].max() - r.tau[k:].min()) + 1e-9
+    # the first 0.1 s, every sample, in an inset of the first panel
+    (inset,) = full.child_axes
+    n = int(round(0.1 / r.scenario.sim.control_period)) + 1
+    _eq(inset.lines[0], r.t[:n], r.tau[:n, 0])
+    _eq(inset.lines[1], r.t[:n], r.tau[:n, 1])
+    assert inset.get_title() == "first 0.1 s, every sample"
+    # legends sit right of the panels, outside the data
+    for ax in fig.axes:
+        assert ax.get_legend().get_bbox_to_anchor().x0 > ax.get_window_extent().x1
+
+
+def test_bands_draw_bucket_means_over_min_max_on_top():
+    """A long chattering signal: its bucket mean as the line (above every band) and its
+    per-bucket min and max as a light band of its colour; short signals stay sample by
+    sample."""
+    from matplotlib.collections import PolyCollection
+
+    from ddmr.analysis.figstyle import BAND_BUCKETS, band_size, bands, bucket_stats, new_figure
+
+    n = 10_001  # 10 s at 1 kHz
+    t = np.arange(n) * 1e-3
+    sign = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    right, left = 0.3 + 2.0 * sign, -0.2 + 0.5 * sign
+    left[500] = np.nan
+    k = band_size(n)
+    assert k == n // BAND_BUCKETS == 25 and band_size(4 * BAND_BUCKETS - 1) == 1
+    tm, mean, lo, hi = bucket_stats(t, right, k)
+    assert tm.size == n // k and np.all(np.diff(tm) > 0)
+    starts = np.arange(n // k) * n // (n // k)
+    ends = np.r_[starts[1:], n]
+    np.testing.assert_allclose(mean, [right[a:b].mean() for a, b in zip(starts, ends)])
+    np.testing.assert_array_equal(lo, [right[a:b].min() for a, b in zip(starts, ends)])
+    np.testing.assert_array_equal(hi, [right[a:b].max() for a, b in zip(starts, ends)])
+    assert np.all(np.abs(mean - 0.3) < 2.0 / k + 1e-12)  # the chattering averages out
+    assert np.all(np.isfinite(bucket_stats(t, left, k)[1]))  # a NaN sample is skipped
+    fig, (ax,) = new_figure(1)
+    assert bands(ax, [(t, right, {"color": "C0", "label": "a"}),
+                      (t, left, {"color": "C3", "label": "b"})], label_bands=True) == k
+    polys = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    assert len(polys) == 2 and [line.get_label() for line in ax.lines] == ["a, mean", "b, mean"]
+    assert min(line.get_zorder() for line in ax.lines) > max(c.get_zorder() for c in polys)
+    assert all(c.get_alpha() < 0.5 for c in polys)
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), mean)
+    verts = polys[0].get_paths()[0].vertices
+    assert verts[:, 1].max() == pytest.approx(2.3) and verts[:, 1].min() == pytest.approx(-1.7)
+    fig, (ax,) = new_figure(1)
+    assert bands(ax, [(t[:1000], right[:1000], {"color": "C0"})]) == 1
+    _eq(ax.lines[0], t[:1000], right[:1000])
+
+
+def test_log_floor():
+    from ddmr.analysis.figstyle import LOG_FLOOR_MIN, clip_to_floor, log_floor
+
+    assert log_floor([np.array([0.0, 3e-5, 1.0])]) == pytest.approx(1e-6)
+    assert log_floor([np.array([3e-5, 1.0]), np.array([-1.0, 0.5])]) == pytest.approx(1e-6)
+    assert log_floor([np.array([3e-5, 1.0, np.nan])]) is None  # nothing to clip
+    assert log_floor([np.zeros(5)]) == LOG_FLOOR_MIN
+    assert log_floor([np.array([0.0, 1e-20, 1.0])]) == LOG_FLOOR_MIN
+    y = np.array([0.0, 1e-7, 0.5, np.nan])
+    np.testing.assert_array_equal(clip_to_floor(y, 1e-6), [1e-6, 1e-6, 0.5, np.nan])
+    assert clip_to_floor(y, None) is y
 
 
 def test_plot_tracking_errors(closed, open_loop):
@@ -179,7 +243,8 @@ def test_overlays(closed, closed2, open_loop):
     _eq(ax.lines[1], closed2.signal("x"), closed2.signal("y"))
     _eq(ax.lines[2], closed.signal("x_d"), closed.signal("y_d"))  # two distinct references
     _eq(ax.lines[3], closed2.signal("x_d"), closed2.signal("y_d"))
-    assert [t.get_text() for t in ax.get_legend().get_texts()][:2] == ["a", "b"]
+    (legend,) = ax.figure.legends  # below the axes, not over the paths
+    assert [t.get_text() for t in legend.get_texts()][:2] == ["a", "b"]
     (ax,) = overlays.plot_paths_overlay([closed, closed]).axes
     assert len(ax.lines) == 2 + 1 + 2  # one shared reference
 
@@ -190,10 +255,17 @@ def test_overlays(closed, closed2, open_loop):
     with pytest.raises(ValueError):
         overlays.plot_errors_overlay([closed, open_loop])
 
-    ax_r, ax_l = overlays.plot_torques_overlay(runs + [open_loop], ["a", "b", "c"]).axes
+    fig = overlays.plot_torques_overlay(runs + [open_loop], ["a", "b", "c"])
+    ax_r, zoom_r, ax_l, zoom_l = fig.axes
+    n = int(round(0.1 / closed.scenario.sim.control_period)) + 1
     for i, r in enumerate(runs + [open_loop]):
-        _eq(ax_r.lines[i], r.t, r.tau[:, 0])
+        _eq(ax_r.lines[i], r.t, r.tau[:, 0])  # short runs: every sample
         _eq(ax_l.lines[i], r.t, r.tau[:, 1])
+        _eq(zoom_r.lines[i], r.t[:n], r.tau[:n, 0])
+        _eq(zoom_l.lines[i], r.t[:n], r.tau[:n, 1])
+    peak = max(np.abs(r.tau[:, 0]).max() for r in runs + [open_loop])
+    assert zoom_r.get_title().endswith(f"peak {peak:.4g} N m")
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["a", "b", "c"]
     with pytest.raises(ValueError, match="labels"):
         overlays.plot_torques_overlay(runs, ["only one"])
 

@@ -2,8 +2,11 @@
 
 Every function takes a ``SimResult`` and returns a ``matplotlib.figure.Figure`` built
 without pyplot on its own Agg canvas (no global backend switch, no figure registry, nothing is
-shown; figures are freed when dropped). Lines are drawn in a fixed order,
-documented per function, so that callers and tests can find them in ``ax.lines``. Angles that
+shown; figures are freed when dropped), with constrained layout and the legends outside the
+data (right of each panel, or below a path). Lines are drawn in a fixed order,
+documented per function, so that callers and tests can find them in ``ax.lines``; a diverged
+run adds, last, a dotted vertical line at its divergence time to each time panel (labelled
+"diverged at t = … s (signal)"), whose y-range is fitted to the samples before it. Angles that
 the reference reports wrapped into (−π, π] (θ_d) are unwrapped before plotting so they can be
 compared with the continuous heading θ.
 
@@ -18,9 +21,11 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ddmr.analysis.figstyle import (STYLE, SYMBOL, finish, has, is_closed_loop, need,
-                                    new_figure, signal_label, thin_path, titled, trace,
-                                    unwrap_reference_heading, zoom_ylim)
+from ddmr.analysis.figstyle import (STYLE, SYMBOL, bands, clip_to_floor, diverged_text, finish,
+                                    floor_line, has, is_closed_loop, log_axis, log_floor,
+                                    mark_divergence, mark_path_end, need, new_figure, signal_label,
+                                    thin_path, titled, trace, unwrap_reference_heading, zoom_inset,
+                                    zoom_ylim)
 from ddmr.analysis.metrics import tracking_errors
 from ddmr.sim.results import SimResult
 
@@ -48,11 +53,13 @@ def plot_states(result: SimResult) -> Figure:
             ref = (unwrap_reference_heading(result) if name == "theta"
                    else result.signal(refs[name]))
             trace(ax, t, ref, label=SYMBOL[refs[name]], **STYLE["reference"])
+        mark_divergence(ax, result)
         finish(ax, signal_label(result, name), xlabel=None)
     if not closed:
         ax = axes[3]
         trace(ax, t, result.signal("phi_r"), label="φ_r", **STYLE["right"])
         trace(ax, t, result.signal("phi_l"), label="φ_l", **STYLE["left"])
+        mark_divergence(ax, result)
         finish(ax, "wheel angle [rad]", xlabel=None)
     axes[-1].set_xlabel("t [s]", fontsize=STYLE["font_size"])
     axes[0].set_title(titled(result, "Pose"), fontsize=STYLE["font_size"] + 1)
@@ -72,6 +79,7 @@ def plot_velocities(result: SimResult) -> Figure:
         for extra, style in ((f"{name}_c", "command"), (f"{name}_d", "reference")):
             if result.has(extra):
                 trace(ax, t, result.signal(extra), label=SYMBOL[extra], **STYLE[style])
+        mark_divergence(ax, result)
         finish(ax, signal_label(result, name), xlabel=None)
     axes[-1].set_xlabel("t [s]", fontsize=STYLE["font_size"])
     axes[0].set_title(titled(result, "Linear and angular velocity"),
@@ -82,9 +90,10 @@ def plot_velocities(result: SimResult) -> Figure:
 def plot_path(result: SimResult) -> Figure:
     """XY path of the axle centre (thesis Figs 5.4-5.7, 5.11).
 
-    Lines: (path, start marker) and, with a reference, (reference path, reference start).
+    Lines: (path, start marker) and, with a reference, (reference path, reference start); a
+    diverged run then a cross at its last finite position. The legend is below the axes.
     """
-    fig, (ax,) = new_figure(1, height=5.0, width=5.6)
+    fig, (ax,) = new_figure(1, height=5.4, width=5.6)
     x, y = result.signal("x"), result.signal("y")
     ax.plot(*thin_path(x, y), label="robot", **STYLE["actual"])
     ax.plot(x[:1], y[:1], "o", color="C0", ms=6, label="robot start")
@@ -92,8 +101,9 @@ def plot_path(result: SimResult) -> Figure:
         xd, yd = result.signal("x_d"), result.signal("y_d")
         ax.plot(*thin_path(xd, yd), label="reference", **STYLE["reference"])
         ax.plot(xd[:1], yd[:1], "s", color="k", ms=5, mfc="none", label="reference start")
+    mark_path_end(ax, result, "C0", diverged_text(result))
     ax.set_aspect("equal", adjustable="datalim")
-    finish(ax, "y [m]", xlabel="x [m]", title=titled(result, "Path"))
+    finish(ax, "y [m]", xlabel="x [m]", title=titled(result, "Path"), legend="below")
     return fig
 
 
@@ -103,40 +113,76 @@ def plot_wheel_errors(result: SimResult) -> Figure:
     fig, (ax,) = new_figure(1, height=2.8)
     trace(ax, result.t, result.signal("e_r"), label="e_r", **STYLE["right"])
     trace(ax, result.t, result.signal("e_l"), label="e_l", **STYLE["left"])
+    mark_divergence(ax, result)
     finish(ax, "wheel angle error [rad]", title=titled(result, "Wheel-angle errors"))
     return fig
 
 
-def plot_torques(result: SimResult, *, settle: float = 0.5) -> Figure:
+def plot_torques(result: SimResult, *, settle: float = 0.5, spike: float = 0.1,
+                 last: int = 50) -> Figure:
     """Wheel torques (thesis Figs 5.13, 5.20).
 
-    Three panels, each with lines (τ_r, τ_l) [N m]: the whole run; from the second sample on
-    (t ≥ T), since the first control period's torque dwarfs the rest; and from t ≥ ``settle``
-    [s], where the steady-state chattering is visible.
+    Four panels of (τ_r, τ_l) [N m]: the whole run, with an inset of every sample of its first
+    ``spike`` [s] (the start-up spike); from the second sample on (t ≥ T), since the first
+    control period's torque dwarfs the rest; from t ≥ ``settle`` [s]; and every sample of the
+    last ``last`` samples (held steps), where a 1 kHz chattering is resolved. In the first
+    three, a panel of more than 4 × ``figstyle.BAND_BUCKETS`` samples draws each torque as its
+    mean over buckets of k samples (lines (τ_r, τ_l)) over its min–max band (light, below), so
+    that one wheel's chattering does not hide the other; shorter panels draw the samples
+    (lines (τ_r, τ_l)).
     """
     t = result.t
-    tau_r, tau_l = result.signal("tau_r"), result.signal("tau_l")
+    taus = (result.signal("tau_r"), result.signal("tau_l"))
+    styles = ({"label": "τ_r", **STYLE["right"]}, {"label": "τ_l", **STYLE["left"]})
+    t_end = result.divergence.time if result.divergence is not None else np.inf
     k_settle = int(np.searchsorted(t, settle - 1e-12))
-    windows = [(slice(None), None), (slice(1, None), "after the first control period (t ≥ T)"),
-               (slice(k_settle, None), f"t ≥ {settle:g} s")]
-    fig, axes = new_figure(3, sharex=False)
-    for ax, (sl, title) in zip(axes, windows):
-        trace(ax, t[sl], tau_r[sl], label="τ_r", **STYLE["right"])
-        trace(ax, t[sl], tau_l[sl], label="τ_l", **STYLE["left"])
-        if title is not None and t[sl].size > 1:
-            zoom_ylim(ax, (tau_r[sl], tau_l[sl]))
-            ax.set_xlim(t[sl][0], t[-1])
-        finish(ax, "τ [N m]", xlabel=None,
-                title=title or titled(result, "Wheel torques"))
+    n_last = min(last, t.size)
+    windows = [(slice(None), titled(result, "Wheel torques")),
+               (slice(1, None), "after the first control period (t ≥ T)"),
+               (slice(k_settle, None), f"t ≥ {settle:g} s"),
+               (slice(t.size - n_last, None), f"the last {n_last} samples, every one")]
+    fig, axes = new_figure(4, sharex=False)
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    for i, (ax, (sl, title)) in enumerate(zip(axes, windows)):
+        ts = t[sl]
+        if i < 3:
+            k = bands(ax, [(ts, y[sl], st) for y, st in zip(taus, styles)], label_bands=True)
+            title += f"; buckets of {k * dt * 1e3:.3g} ms" if k > 1 else ""
+        else:
+            for y, st in zip(taus, styles):
+                ax.plot(ts, y[sl], drawstyle="steps-post", marker=".", ms=3, **st)
+        kept = ts < t_end
+        if (i > 0 or t_end < np.inf) and kept.any():
+            zoom_ylim(ax, [y[sl][kept] for y in taus])
+        if ts.size > 1:
+            ax.set_xlim(ts[0], ts[-1])
+        mark_divergence(ax, result, fit=False)
+        finish(ax, "τ [N m]", xlabel=None, title=title)
+    if t.size > 1 and t[-1] > 2.0 * spike:
+        _spike_inset(axes[0], t, taus, styles, spike)
     axes[-1].set_xlabel("t [s]", fontsize=STYLE["font_size"])
     return fig
+
+
+def _spike_inset(ax, t: np.ndarray, taus, styles, spike: float) -> None:
+    """Every sample of the first ``spike`` [s] in an inset, in the half of the panel away from
+    the rest of the run (which the start-up spike squeezes towards zero)."""
+    lo, hi = ax.get_ylim()
+    rest = np.concatenate([y[t > spike] for y in taus])
+    rest = rest[np.isfinite(rest)]
+    middle = float(np.median(rest)) if rest.size else 0.5 * (lo + hi)
+    upper = (middle - lo) < 0.5 * (hi - lo)
+    zoom_inset(ax, [(t, y, st) for y, st in zip(taus, styles)], 0.0, spike,
+               f"first {spike:g} s, every sample", upper=upper)
 
 
 def plot_tracking_errors(result: SimResult, *, log: bool = True, pos_tol: float = 0.01,
                          head_tol: float = 0.01) -> Figure:
     """Position error |p − p_d| [m] and heading error |wrap(θ_d − θ)| [rad] (Figs 5.14, 5.17).
 
-    One line per panel (the error), then a dotted tolerance line; log y-axis when ``log``.
+    One line per panel (the error), then a dotted tolerance line; log y-axis when ``log``. A
+    log axis cannot show 0: values below ``figstyle.log_floor`` (a decade under the smallest
+    positive one) are drawn at that floor, and a dash-dotted line labelled with it follows.
     """
     errors = tracking_errors(result)
     if errors is None:
@@ -144,10 +190,14 @@ def plot_tracking_errors(result: SimResult, *, log: bool = True, pos_tol: float 
     fig, axes = new_figure(2)
     for ax, err, tol, unit, name in zip(axes, errors, (pos_tol, head_tol), ("m", "rad"),
                                         ("position error", "heading error")):
-        trace(ax, result.t, err, label=name, **STYLE["actual"])
+        floor = log_floor([err]) if log else None
+        drawn = clip_to_floor(err, floor)
+        trace(ax, result.t, drawn, label=name, **STYLE["actual"])
         ax.axhline(tol, label=f"{tol:g} {unit}", **STYLE["tolerance"])
+        floor_line(ax, floor, unit)
         if log:
-            ax.set_yscale("log")
+            log_axis(ax, [drawn, np.array([tol])])
+        mark_divergence(ax, result)
         finish(ax, f"{name} [{unit}]", xlabel=None)
     axes[-1].set_xlabel("t [s]", fontsize=STYLE["font_size"])
     axes[0].set_title(titled(result, "Tracking errors"), fontsize=STYLE["font_size"] + 1)
@@ -167,6 +217,7 @@ def plot_wheel_rotations(result: SimResult) -> Figure:
               **STYLE[side])
         trace(ax, result.t, result.signal(f"phi_{wheel}_d"), label=f"φ_{wheel}d",
               **STYLE["reference"])
+        mark_divergence(ax, result)
         finish(ax, f"{side} wheel angle [rad]", xlabel=None)
     axes[-1].set_xlabel("t [s]", fontsize=STYLE["font_size"])
     axes[0].set_title(titled(result, "Wheel rotations"), fontsize=STYLE["font_size"] + 1)
@@ -198,6 +249,7 @@ def plot_sliding(result: SimResult, *, symlog: bool = True) -> Figure:
     for ax, ylabel in zip(axes, labels):
         if symlog:
             ax.set_yscale("symlog", linthresh=0.1)
+        mark_divergence(ax, result)
         finish(ax, ylabel, xlabel=None)
     axes[-1].set_xlabel("t [s]", fontsize=STYLE["font_size"])
     axes[0].set_title(titled(result, "Sliding variables"), fontsize=STYLE["font_size"] + 1)

@@ -1,6 +1,7 @@
 """The overlay figures of one scenario: which runs they show (at most ``MAX_FIGURE_LINES``)
-and ``paths.png``, ``errors.png``, ``torques.png`` (``ddmr.analysis.plots`` overlays), with the
-axes fitted to the runs that track when a shown run flies off."""
+and ``paths.png``, ``errors.png``, ``torques.png`` (``ddmr.analysis.overlays``), with the runs
+that lost track or diverged marked in the legend and the axes fitted to the runs that track
+when a shown run flies off."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from .records import RunRecord
 
-__all__ = ["MAX_FIGURE_LINES", "shown_controllers", "write_figures"]
+__all__ = ["MAX_FIGURE_LINES", "shown_controllers", "overlay_figures", "write_figures"]
 
 MAX_FIGURE_LINES = 8  # runs per overlay figure (more are unreadable with 10 colours)
 
@@ -53,48 +54,34 @@ def _fit_paths(ax: Any, runs: list[Any], tracking: list[Any]) -> None:
         ax.set_title("Paths (axes fitted to the reference and the runs that track it)")
 
 
-def _fit_torques(axes: Sequence[Any], tracking: list[Any]) -> None:
-    """Fit the torque axes to the tracking runs (after the t = 0 transient)."""
-    for ax, name in zip(axes, ("tau_r", "tau_l")):
-        tails = np.concatenate([r.signal(name)[r.t >= 0.5] for r in tracking])
-        tails = tails[np.isfinite(tails)]
-        if tails.size:
-            lo, hi = float(tails.min()), float(tails.max())
-            pad = 0.05 * (hi - lo) if hi > lo else max(abs(hi), 1.0) * 0.05
-            ax.set_ylim(lo - pad, hi + pad)
-            ax.set_title(f"{ax.get_title()}; runs that diverged or lost track may be off "
-                         "scale", fontsize=8)
+def overlay_figures(results: Mapping[str, Any], records: list[RunRecord],
+                    names: list[str]) -> dict[str, Any]:
+    """The overlay figures (kind -> ``Figure``) of the runs ``names`` (``results``: name ->
+    ``SimResult``): a run that lost track is labelled "<name> (lost track)" (a diverged one
+    gets its divergence time from the overlay itself), and the torque axes are fitted to the
+    runs that track when some do not."""
+    from ddmr.analysis.overlays import plot_errors_overlay, plot_paths_overlay, plot_torques_overlay
 
-
-def _fix_legends(figs: Mapping[str, Any]) -> None:
-    for fig in figs.values():
-        for ax in fig.axes:
-            legend = ax.get_legend()
-            if legend is not None:
-                # loc="best" scans every line point: most of a figure's cost with 8 long runs
-                legend.set_loc("upper right")
+    runs = [results[n] for n in names]
+    status = {r.controller: r.status for r in records}
+    labels = [f"{n} (lost track)" if status[n] == "lost" else n for n in names]
+    tracking = [results[n] for n in names if status[n] == "ok"]
+    figs = {"paths": plot_paths_overlay(runs, labels),
+            "errors": plot_errors_overlay(runs, labels),
+            "torques": plot_torques_overlay(runs, labels, fit_to=tracking or None)}
+    _fit_paths(figs["paths"].axes[0], runs, tracking)
+    return figs
 
 
 def write_figures(results: Mapping[str, Any], records: list[RunRecord], names: list[str],
                   directory: Path) -> dict[str, str]:
-    """Overlay figures of the runs ``names`` (``results``: name -> ``SimResult``) written as
-    ``directory/{paths,errors,torques}.png``; return kind -> path."""
-    from ddmr.analysis.overlays import plot_errors_overlay, plot_paths_overlay, plot_torques_overlay
+    """``overlay_figures`` written as ``directory/{paths,errors,torques}.png``; return kind ->
+    path."""
     from ddmr.sim.files import atomic_path
 
     directory.mkdir(parents=True, exist_ok=True)
-    runs = [results[n] for n in names]
-    status = {r.controller: r.status for r in records}
-    figs = {"paths": plot_paths_overlay(runs, names),
-            "errors": plot_errors_overlay(runs, names),
-            "torques": plot_torques_overlay(runs, names)}
-    tracking = [results[n] for n in names if status[n] == "ok"]
-    _fit_paths(figs["paths"].axes[0], runs, tracking)
-    if tracking and len(tracking) < len(runs):
-        _fit_torques(figs["torques"].axes, tracking)
-    _fix_legends(figs)
     paths = {}
-    for kind, fig in figs.items():
+    for kind, fig in overlay_figures(results, records, names).items():
         path = directory / f"{kind}.png"
         with atomic_path(path) as tmp:
             fig.savefig(tmp, format="png", dpi=100)

@@ -1,8 +1,10 @@
 """A finished sweep's ``summary.md`` and figures.
 
-``summary.md``: the parameters, statistics of the main metrics, the worst runs with their inputs
-and links to the figures ``final_errors.png`` (final position errors) and
-``convergence_time.png`` (time to enter and stay within the position tolerance).
+``summary.md``: the parameters, statistics of the main metrics, the worst runs with their inputs,
+a link to the per-grid-point table ``grid_points.csv`` / ``.md`` and links to the figures
+``final_errors.png`` (final position errors), ``convergence_time.png`` (time to enter and stay
+within the position tolerance) and ``vs_<key>.png`` (metrics against each parameter;
+``ddmr.studies.sweep.figures``).
 """
 
 from __future__ import annotations
@@ -80,10 +82,14 @@ def write_summary(out: Path, plan: SweepPlan, table, *, figures: bool = True,
     ``final_errors.png`` and ``convergence_time.png``; returns the paths written."""
     from ddmr.sim.files import atomic_write_text
 
+    from ddmr.studies.sweep.figures import write_grid_points, write_metric_figures
+
     df = table.to_pandas()
     lines = _header(plan, int(df["diverged"].sum()))
     lines += ["", *_metric_table(df), "", *_worst_runs(df, plan.input_keys, worst)]
-    written: list[Path] = []
+    written = write_grid_points(out, df, plan, SUMMARY_METRICS)
+    lines += ["", "## Per grid point", "", "Mean, median and 95th percentile of each metric per "
+              "grid point: [grid_points.md](grid_points.md), [grid_points.csv](grid_points.csv)."]
     if figures:
         lines += ["", "## Figures", ""]
         for spec in _FIGURES:
@@ -91,6 +97,9 @@ def write_summary(out: Path, plan: SweepPlan, table, *, figures: bool = True,
             lines.append(line)
             if path is not None:
                 written.append(path)
+        paths, vs_lines = write_metric_figures(out, df, plan)
+        written += paths
+        lines += vs_lines
     path = out / "summary.md"
     atomic_write_text(path, "\n".join(lines) + "\n")
     return [path, *written]
@@ -100,35 +109,13 @@ def _histogram(out: Path, df, name: str, col: str, xlabel: str,
                title: str) -> tuple[Path | None, str]:
     """Figure ``out/name``: a histogram of ``df[col]``'s finite values; returns its path (None
     when there is nothing to draw) and its line in summary.md."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from ddmr.sim.files import atomic_path
+    from ddmr.studies.sweep.figures import histogram_figure
 
-    values = df[col].to_numpy(dtype=float)
-    ok = values[np.isfinite(values)]
-    if not ok.size:
+    fig = histogram_figure(df, col, xlabel, title)
+    if fig is None:
         return None, f"- {title}: no finite values (figure skipped)"
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
-    try:
-        positive = ok[ok > 0]
-        if col == "final_position_error" and positive.size == ok.size and \
-                ok.max() / max(ok.min(), 1e-300) > 100:
-            bins = np.geomspace(ok.min(), ok.max(), 40)
-            ax.set_xscale("log")
-        else:
-            bins = 40
-        ax.hist(ok, bins=bins, color="tab:blue", edgecolor="white")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("runs")
-        never = values.size - ok.size
-        ax.set_title(title + (f" ({never} runs never/undefined)" if never else ""))
-        fig.tight_layout()
-        path = out / name
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png")
-    finally:
-        plt.close(fig)
+    path = out / name
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
     return path, f"- ![{title}]({name})"
