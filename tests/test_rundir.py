@@ -256,7 +256,7 @@ def test_a_name_with_dollars_is_drawn_literally(tmp_path):
     assert fig.axes[0].get_title() == "Path — " + name.replace("$", r"\$")
     overlay = plot_paths_overlay([result])
     overlay.savefig(io.BytesIO(), format="png")
-    assert overlay.axes[0].get_legend().get_texts()[0].get_text() == name.replace("$", r"\$")
+    assert overlay.legends[0].get_texts()[0].get_text() == name.replace("$", r"\$")  # figure legend
 
 
 def test_names_are_stored_as_utf8_in_hdf5(tmp_path):
