@@ -60,7 +60,7 @@ def sweep_command(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Simulate many variations of SCENARIO; one Parquet row of metrics per run."""
-    from ddmr.config import load_scenario
+    from ddmr.config import load_scenario, validate_seed
     from ddmr.studies.sweep import SweepError, plan_from_options, run_sweep
 
     if out is None:
@@ -68,6 +68,7 @@ def sweep_command(
     if runs is None and not grid:
         raise UserError("give --runs N (and/or --grid key=v1,v2,…)")
     resolved = load_scenario(scenario, set_ or ())
+    seed = validate_seed(seed, "--seed")
     try:
         plan = plan_from_options(resolved, runs=runs, seed=seed, vary=vary or (),
                                  grid=grid or (), chunk_size=chunk_size, mode=mode)

@@ -8,8 +8,9 @@ into a validated ``Scenario``; ``ddmr.config.registry`` names controllers and ta
 from ddmr.config.loader import (apply_overrides, builtin_description, builtin_names,
                                 load_scenario, load_scenario_text, parse_override,
                                 scenario_to_dict, scenario_to_toml)
+from ddmr.config.numbers import validate_seed
 from ddmr.config.schema import Scenario
 
 __all__ = ["Scenario", "apply_overrides", "builtin_description", "builtin_names",
            "load_scenario", "load_scenario_text", "parse_override", "scenario_to_dict",
-           "scenario_to_toml"]
+           "scenario_to_toml", "validate_seed"]

@@ -1,7 +1,8 @@
 """The pydantic model of a law's table (``[controller.outer]``, ``[controller.inner]``),
 generated from the law's declaration (``ddmr.kernel.laws.declaration``).
 
-Each declared gain becomes a field with its default and valid range; dotted names
+Each declared gain becomes a field with its default and valid range (within a magnitude of
+``GAIN_LIMIT``; numbers strictly numbers, ``ddmr.config.numbers``); dotted names
 (``surface.alpha``) become nested tables. Integers must be integers (with the declared parity),
 choices one of their names. The law's own cross-field rule (``Law.check``) runs last. The model
 knows how to hand its values to the kernel (``kernel_gains``).
@@ -16,6 +17,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator, model_validator
 
+from ddmr.config.numbers import GAIN_LIMIT, INTEGER_GAIN_LIMIT, integer, real
 from ddmr.kernel.laws.declaration import Gain, Law
 
 __all__ = ["LawConfig", "law_model", "kernel_gains", "gain_values", "gains_table",
@@ -46,17 +48,24 @@ def _rebuild(kind: str, name: str, values: dict) -> LawConfig:
 
 
 def _field(gain: Gain) -> tuple[Any, Any]:
+    """The field of ``gain``: its declared bounds, within ±``GAIN_LIMIT`` (±
+    ``INTEGER_GAIN_LIMIT`` for an integer) whatever the declaration says, so that every gain
+    converts to a finite float64 (``kernel_gains``)."""
     if gain.choices:
         return Literal[gain.choices], gain.default  # type: ignore[valid-type]
+    limit = INTEGER_GAIN_LIMIT if gain.integer is not None else GAIN_LIMIT
     constraints: dict[str, Any] = {}
-    if gain.low > -math.inf:
+    if gain.low > -limit:
         constraints["gt" if gain.low_open else "ge"] = gain.low
-    if gain.high < math.inf:
+    else:
+        constraints["ge"] = -limit
+    if gain.high < limit:
         constraints["lt" if gain.high_open else "le"] = gain.high
+    else:
+        constraints["le"] = limit
     if gain.integer is not None:
-        return Annotated[int, Field(description=gain.doc, **constraints)], gain.default
-    return (Annotated[float, Field(allow_inf_nan=False, description=gain.doc, **constraints)],
-            gain.default)
+        return Annotated[integer(**constraints), Field(description=gain.doc)], gain.default
+    return Annotated[real(**constraints), Field(description=gain.doc)], gain.default
 
 
 def _parity_validator(names_rules: dict[str, tuple[str, bool]]):

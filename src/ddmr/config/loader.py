@@ -1,7 +1,8 @@
 """Scenario files: TOML text -> dict -> ``--set`` overrides -> validated ``Scenario``.
 
 Every failure raises ``ScenarioError`` with one line naming what is wrong: the dotted path of
-the field, the TOML line, the missing file or the unknown built-in.
+the field, the TOML line, the missing file or the unknown built-in, or the input limit
+(``ddmr.config.limits``: size, nesting, key length) that the text exceeds.
 """
 
 from __future__ import annotations
@@ -11,13 +12,16 @@ import tomllib
 from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any
 
 import tomli_w
 from pydantic import ValidationError
 
-from ddmr.errors import ScenarioError
+from ddmr.config.limits import (MAX_KEY_LENGTH, MAX_NESTING, MAX_OVERRIDE_LENGTH, check_size,
+                                check_text, check_tree, read_limited)
+from ddmr.config.messages import describe_validation_error, field_path
 from ddmr.config.schema import Scenario
+from ddmr.errors import ScenarioError, shown
 
 __all__ = ["builtin_names", "builtin_description", "load_scenario", "load_scenario_text",
            "parse_override", "parse_literal", "apply_overrides", "scenario_to_toml", "scenario_to_dict",
@@ -49,22 +53,39 @@ def builtin_description(name: str) -> str:
 def parse_override(item: str) -> tuple[list[str], Any]:
     """``"a.b.c=value"`` -> (["a", "b", "c"], value); value is a TOML literal (``1e-3``,
     ``true``, ``"text"``, ``[1, 2]``, ``inf``) or else taken as a bare string."""
+    label = f"--set {shown(item)}"
+    if len(item) > MAX_OVERRIDE_LENGTH:
+        head = item.partition("=")[0].strip()
+        raise ScenarioError(f"--set {shown(head)}=…: longer than {MAX_OVERRIDE_LENGTH} "
+                            f"characters")
+    check_size(item, label)  # lone surrogates (undecodable bytes in argv) are refused
     key, sep, raw = item.partition("=")
     key = key.strip()
     parts = key.split(".")
     if not sep or not key or any(not p.strip() for p in parts):
-        raise ScenarioError(f"--set {item!r}: expected dotted.key=value, e.g. robot.r=0.06")
-    return [p.strip() for p in parts], parse_literal(raw)
+        raise ScenarioError(f"{label}: expected dotted.key=value, e.g. robot.r=0.06")
+    if len(parts) > MAX_NESTING or any(len(p.strip()) > MAX_KEY_LENGTH for p in parts):
+        raise ScenarioError(f"{label}: a key of at most {MAX_NESTING} parts of at most "
+                            f"{MAX_KEY_LENGTH} characters is expected")
+    return [p.strip() for p in parts], parse_literal(raw, label)
 
 
-def parse_literal(raw: str) -> Any:
+def parse_literal(raw: str, label: str = "value") -> Any:
     """A TOML literal (``1e-3``, ``true``, ``"text"``, ``[1, 2]``, ``inf``) as its value, or
-    else the stripped text itself as a bare string."""
+    else the stripped text itself as a bare string. ``label`` names the literal in errors
+    (nesting beyond ``MAX_NESTING``, an integer of more than 4,300 digits)."""
     raw = raw.strip()
+    text = check_text(f"v = {raw}", label)
     try:
-        return tomllib.loads(f"v = {raw}")["v"]
+        return tomllib.loads(text)["v"]
     except tomllib.TOMLDecodeError:
         return raw
+    except ValueError as exc:  # Python refuses to convert integers of over 4,300 digits
+        raise ScenarioError(f"{label}: {_first_sentence(exc)}") from None
+
+
+def _first_sentence(exc: Exception) -> str:
+    return str(exc).split(";")[0].splitlines()[0] if str(exc) else type(exc).__name__
 
 
 def set_dotted(data: dict[str, Any], path: list[str], value: Any, label: str) -> None:
@@ -76,7 +97,7 @@ def set_dotted(data: dict[str, Any], path: list[str], value: Any, label: str) ->
         if child is None:
             child = node[part] = {}
         elif not isinstance(child, dict):
-            where = ".".join(path[:depth + 1])
+            where = field_path(tuple(path[:depth + 1]))
             raise ScenarioError(f"{label}: {where} is a value, not a table")
         node = child
     node[path[-1]] = value
@@ -87,12 +108,13 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str,
     out = deep_copy(data)
     for item in overrides:
         path, value = parse_override(item)
-        set_dotted(out, path, value, f"--set {item!r}")
+        set_dotted(out, path, value, f"--set {shown(item)}")
     return out
 
 
 def deep_copy(data: Any) -> Any:
-    """A copy of nested dicts and lists (the leaves are immutable TOML values)."""
+    """A copy of nested dicts and lists (the leaves are immutable TOML values); the depth is
+    bounded by ``check_tree`` before any scenario data gets here."""
     if isinstance(data, Mapping):
         return {k: deep_copy(v) for k, v in data.items()}
     if isinstance(data, list):
@@ -101,80 +123,19 @@ def deep_copy(data: Any) -> Any:
 
 
 # ---------------------------------------------------------------------------------------------
-# validation errors -> one line
-
-def _field_path(loc: tuple, data: Any) -> str:
-    """Dotted path of a pydantic error location, without discriminated-union tags."""
-    parts: list[str] = []
-    node = data
-    for i, item in enumerate(loc):
-        if isinstance(node, Mapping):
-            if item in node:
-                node = node[item]
-            elif i < len(loc) - 1:
-                continue  # a union tag ("cascade"): pydantic inserts it, users never write it
-            else:
-                node = None
-        elif isinstance(node, list) and isinstance(item, int) and 0 <= item < len(node):
-            node = node[item]
-        else:
-            node = None
-        parts.append(str(item))
-    return ".".join(parts) or "scenario"
-
-
-def _union_tags(loc: tuple) -> str:
-    """The accepted ``type`` values of a top-level discriminated union such as ``controller``."""
-    field = Scenario.model_fields.get(str(loc[0])) if len(loc) == 1 else None
-    if field is None:
-        return ""
-    members = get_args(field.annotation) or (field.annotation,)  # a one-member union collapses
-    tags = [m.model_fields["type"].default for m in members if hasattr(m, "model_fields")]
-    return ", ".join(repr(t) for t in tags)
-
-
-def _message(err: dict) -> str:
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        return "unknown field"
-    if kind == "missing":
-        return "required field is missing"
-    if kind == "union_tag_not_found":
-        tags = _union_tags(err["loc"])
-        return "needs a type" + (f" (one of {tags})" if tags else "")
-    if kind == "union_tag_invalid":
-        ctx = err.get("ctx", {})
-        given = err.get("input")
-        key = next((k for k, v in given.items() if v == ctx.get("tag")), "type") if isinstance(
-            given, Mapping) else "type"
-        return f"unknown {key} {ctx.get('tag')!r}; expected one of {ctx.get('expected_tags')}"
-    msg = err["msg"]
-    for prefix in ("Value error, ", "Assertion failed, "):
-        if msg.startswith(prefix):
-            msg = msg[len(prefix):]
-    given = err.get("input")
-    if "got " not in msg and not isinstance(given, Mapping):  # a whole table speaks for itself
-        shown = repr(given)
-        msg = f"{msg}, got {shown if len(shown) <= 60 else shown[:57] + '...'}"
-    return msg[:1].lower() + msg[1:]
-
-
-def describe_validation_error(exc: ValidationError, data: Any, origin: str) -> str:
-    errors = exc.errors()
-    lines = [f"{_field_path(e['loc'], data)}: {_message(e)}" for e in errors]
-    head = f"{origin}: " if origin else ""
-    return head + "; ".join(lines)
-
-
-# ---------------------------------------------------------------------------------------------
 # loading
 
 def _parse_toml(text: str, origin: str) -> dict[str, Any]:
+    text = check_text(text, origin)
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         # tomllib's message already ends "(at line N, column M)"
         raise ScenarioError(f"{origin}: invalid TOML: {exc}") from None
+    except ValueError as exc:  # an integer of over 4,300 digits
+        raise ScenarioError(f"{origin}: invalid TOML: {_first_sentence(exc)}") from None
+    check_tree(data, origin)
+    return data
 
 
 def _validate(data: dict[str, Any], origin: str) -> Scenario:
@@ -189,7 +150,7 @@ def load_scenario_text(text: str, overrides: Iterable[str] = (), *, origin: str 
     """Validate the TOML scenario ``text`` after applying ``--set`` style ``overrides``.
 
     ``origin`` prefixes error messages (a file name); ``default_name`` fills ``name`` when the
-    text has none.
+    text has none. The text is checked against ``ddmr.config.limits`` before it is parsed.
     """
     data = _parse_toml(text, origin)
     if default_name is not None:
@@ -197,11 +158,26 @@ def load_scenario_text(text: str, overrides: Iterable[str] = (), *, origin: str 
     return _validate(apply_overrides(data, overrides), origin)
 
 
+def _not_empty(text: str, origin: str, hint: str = "") -> str:
+    if not text.strip():
+        raise ScenarioError(f"{origin}: empty input, expected a TOML scenario{hint}")
+    return text
+
+
+def _read_file(path: Path, origin: str) -> str:
+    try:
+        with path.open("rb") as stream:
+            return _not_empty(read_limited(stream, origin), origin)
+    except OSError as exc:
+        raise ScenarioError(f"{origin}: cannot read: {exc.strerror or exc}") from None
+
+
 def load_scenario(source: str | Path | Scenario, overrides: Iterable[str] = ()) -> Scenario:
     """A validated scenario from a built-in name, a TOML file path, or ``"-"`` (stdin).
 
     A file without a ``name`` is named after its stem. ``overrides`` are ``dotted.key=value``
-    strings applied before validation. Raises ``ScenarioError`` (a ``UserError``).
+    strings applied before validation. Empty stdin or an empty file is an error (``ddmr show
+    typo | ddmr run -`` must not run the defaults). Raises ``ScenarioError`` (a ``UserError``).
     """
     overrides = list(overrides)
     if isinstance(source, Scenario):
@@ -209,23 +185,33 @@ def load_scenario(source: str | Path | Scenario, overrides: Iterable[str] = ()) 
             return source
         return _validate(apply_overrides(scenario_to_dict(source), overrides), source.name)
     if isinstance(source, str) and source == "-":
-        return load_scenario_text(sys.stdin.read(), overrides, origin="<stdin>")
+        text = read_limited(sys.stdin, "<stdin>")
+        _not_empty(text, "<stdin>", " (did the command before the pipe fail?)")
+        return load_scenario_text(text, overrides, origin="<stdin>")
     if isinstance(source, str) and source in builtin_names():
         return load_scenario_text(_builtin_text(source), overrides, origin=source,
                                   default_name=source)
     path = Path(source)
-    if path.is_file():
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ScenarioError(f"{path}: cannot read: {exc}") from None
-        return load_scenario_text(text, overrides, origin=str(path), default_name=path.stem)
-    if path.exists():
-        raise ScenarioError(f"{path}: not a file")
+    origin = _part(str(path))
+    try:
+        is_file, exists = path.is_file(), path.exists()
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+        raise ScenarioError(f"{origin}: cannot read: {getattr(exc, 'strerror', None) or exc}"
+                            ) from None
+    if is_file:
+        text = _read_file(path, origin)
+        return load_scenario_text(text, overrides, origin=origin, default_name=path.stem)
+    if exists:
+        raise ScenarioError(f"{origin}: not a file")
     if isinstance(source, Path) or "/" in str(source) or str(source).endswith(".toml"):
-        raise ScenarioError(f"{path}: no such file")
-    raise ScenarioError(f"unknown scenario {str(source)!r}: not a file, and not a built-in "
+        raise ScenarioError(f"{origin}: no such file")
+    raise ScenarioError(f"unknown scenario {shown(str(source))}: not a file, and not a built-in "
                         f"({', '.join(builtin_names())})")
+
+
+def _part(text: str) -> str:
+    """``text`` as is when printable and short, else escaped and cut (``shown``)."""
+    return text if text.isprintable() and len(text) <= 200 else shown(text, 200)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,6 +1,8 @@
 """Robot parameters (thesis Table 5.1, as interpreted in docs/model.md) and derived inertias.
 
-All quantities are SI: masses [kg], lengths [m], inertias [kg m^2].
+All quantities are SI: masses [kg], lengths [m], inertias [kg m^2]. Each lies within ``BOUNDS``
+(docs/scenarios.md says why), and the derived quantities must be finite with a positive
+definite, reasonably conditioned mass matrix M̄ (the kernel inverts it every step).
 """
 
 from __future__ import annotations
@@ -8,11 +10,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, field_validator
+from pydantic import BaseModel, ConfigDict, field_validator, model_validator
 
+from ddmr.config.numbers import real
 from ddmr.kernel.model.parameters import BASE_NAMES, PARAM_INDEX, parameter_vector
 
-__all__ = ["RobotParams", "PARAM_INDEX"]
+__all__ = ["RobotParams", "PARAM_INDEX", "BOUNDS", "MAX_MASS_CONDITION"]
+
+# field -> (low, high, unit): a robot from a gram-scale toy to a 1,000 t vehicle, within which
+# no derived quantity overflows or divides by zero
+BOUNDS = {
+    "m_c": (1e-6, 1e6, "kg"), "m_w": (1e-6, 1e6, "kg"), "a": (-1e3, 1e3, "m"),
+    "D": (1e-4, 1e3, "m"), "r": (1e-4, 1e3, "m"), "I_c": (1e-9, 1e6, "kg m^2"),
+    "I_m": (1e-9, 1e6, "kg m^2"), "I_w": (1e-9, 1e6, "kg m^2"),
+}
+MAX_MASS_CONDITION = 1e8  # λ_max/λ_min of M̄: inverting it loses about log10 of this in digits
+_Number = real(finite=False)  # no booleans or strings; the validators say what else is wrong
 
 
 class RobotParams(BaseModel):
@@ -24,28 +37,43 @@ class RobotParams(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    m_c: float = 6.0  # [kg] body mass without wheels and rotors
-    m_w: float = 0.5  # [kg] mass of each wheel with its rotor
-    a: float = 0.1  # [m] axle centre -> centre of mass, forward
-    D: float = 0.25  # [m] half the wheel separation
-    r: float = 0.05  # [m] wheel radius
-    I_c: float = 3.0  # [kg m^2] body yaw inertia about its centre of mass
-    I_m: float = 0.5  # [kg m^2] each wheel's inertia about a diameter
-    I_w: float = 0.01875  # [kg m^2] each wheel's spin inertia about its axle
+    m_c: _Number = 6.0  # [kg] body mass without wheels and rotors
+    m_w: _Number = 0.5  # [kg] mass of each wheel with its rotor
+    a: _Number = 0.1  # [m] axle centre -> centre of mass, forward
+    D: _Number = 0.25  # [m] half the wheel separation
+    r: _Number = 0.05  # [m] wheel radius
+    I_c: _Number = 3.0  # [kg m^2] body yaw inertia about its centre of mass
+    I_m: _Number = 0.5  # [kg m^2] each wheel's inertia about a diameter
+    I_w: _Number = 0.01875  # [kg m^2] each wheel's spin inertia about its axle
 
     @field_validator("m_c", "m_w", "D", "r", "I_c", "I_m", "I_w")
     @classmethod
-    def _positive_finite(cls, value: float) -> float:
+    def _positive_finite(cls, value: float, info) -> float:
         if not math.isfinite(value) or value <= 0.0:
             raise ValueError(f"must be positive and finite, got {value!r}")
-        return value
+        return _within(value, info.field_name)
 
     @field_validator("a")
     @classmethod
     def _finite(cls, value: float) -> float:
         if not math.isfinite(value):
             raise ValueError(f"must be finite, got {value!r}")
-        return value
+        return _within(value, "a")
+
+    @model_validator(mode="after")
+    def _mass_matrix_sound(self) -> RobotParams:
+        with np.errstate(all="ignore"):
+            vector = self.as_array()
+        if not np.all(np.isfinite(vector)):
+            raise ValueError("the derived parameters (docs/model.md) are not all finite")
+        m11, m12 = vector[PARAM_INDEX["M11"]], vector[PARAM_INDEX["M12"]]
+        low, high = m11 - abs(m12), m11 + abs(m12)  # the eigenvalues of [[M11, M12], [M12, M11]]
+        if not (low > 0.0 and high <= MAX_MASS_CONDITION * low):
+            raise ValueError(
+                f"the mass matrix M̄ has eigenvalues {low:.3g} and {high:.3g} kg m^2: it must be "
+                f"positive definite with a condition number of at most {MAX_MASS_CONDITION:g} "
+                f"(compare m D² with the yaw inertia I, and I_w with r² m)")
+        return self
 
     @property
     def m(self) -> float:
@@ -89,3 +117,10 @@ class RobotParams(BaseModel):
     def as_array(self) -> np.ndarray:
         """Parameters and derived quantities as a float64 vector laid out by ``PARAM_INDEX``."""
         return parameter_vector(**{name: getattr(self, name) for name in BASE_NAMES})
+
+
+def _within(value: float, name: str) -> float:
+    low, high, unit = BOUNDS[name]
+    if not low <= value <= high:
+        raise ValueError(f"must be between {low:g} and {high:g} {unit}, got {value!r}")
+    return value

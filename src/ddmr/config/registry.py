@@ -21,7 +21,7 @@ from importlib import metadata
 from types import ModuleType
 from typing import Any
 
-from ddmr.errors import ScenarioError
+from ddmr.errors import ScenarioError, shown
 from ddmr.kernel.laws import builtin_inner_laws, builtin_outer_laws
 from ddmr.kernel.laws.declaration import InnerLaw, Law, OuterLaw
 
@@ -129,7 +129,7 @@ def inner_presets() -> dict[str, tuple[str, dict[str, Any]]]:
 
 
 def _unknown(kind: str, name: str, known: Iterable[str]) -> ScenarioError:
-    return ScenarioError(f"unknown {kind} law {name!r}; known: {', '.join(sorted(known))}")
+    return ScenarioError(f"unknown {kind} law {shown(name)}; known: {', '.join(sorted(known))}")
 
 
 def outer_law(name: str) -> OuterLaw:
@@ -184,7 +184,7 @@ def resolve(name: str) -> ControllerName:
     known_inner = list(inner_laws()) + list(inner_presets())
     if not sep or outer not in outer_laws() or inner not in known_inner:
         raise ScenarioError(
-            f"unknown controller {name!r}: use OUTER+INNER with OUTER in "
+            f"unknown controller {shown(name)}: use OUTER+INNER with OUTER in "
             f"{sorted(outer_laws())} and INNER in {sorted(known_inner)}, or an alias in "
             f"{sorted(ALIASES)}")
     preset = inner_presets().get(inner)

@@ -1,6 +1,8 @@
 """Typed, validated scenario objects (pydantic v2). A scenario is data: TOML in, these out.
 
-Every model forbids unknown keys; every float must be finite unless a field says otherwise.
+Every model forbids unknown keys; every number is strictly a number (no booleans or strings),
+finite unless a field says otherwise, and within the bounds of ``ddmr.config.numbers`` (listed
+in docs/scenarios.md).
 Defaults are the thesis's values (Tables 5.1, 5.3, 5.4) so that a scenario file only states what
 differs from the thesis. The tables of the controller's laws are validated by models generated
 from the laws' declarations (``ddmr.config.laws``), looked up by their ``law`` name in the
@@ -12,11 +14,15 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator,
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator,
                       model_validator)
 from pydantic_core import PydanticCustomError, core_schema
 
+from ddmr.config.numbers import (ACCELERATION_LIMIT, ANGLE_LIMIT, FREQUENCY_LIMIT, GAIN_LIMIT, MAX_HELD_SAMPLES, MAX_LIST_ITEMS,
+                                 MAX_STEPS, MAX_TOTAL_SUBSTEPS, POSITION_LIMIT, RATE_LIMIT,
+                                 SEED_END, SPEED_LIMIT, TIME_LIMIT, TORQUE_LIMIT, integer, real)
 from ddmr.config.params import RobotParams
+from ddmr.errors import shown
 
 __all__ = [
     "Scenario", "InitialState", "SimSettings", "OpenLoopController", "CascadeController",
@@ -24,9 +30,18 @@ __all__ = [
     "LineReference", "FigureEightReference", "WaypointsReference", "Reference", "LawTable",
 ]
 
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
-PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
-NonNegFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+Position = real(ge=-POSITION_LIMIT, le=POSITION_LIMIT)  # [m]
+Length = real(gt=0.0, le=POSITION_LIMIT)  # [m] radii, amplitudes
+Angle = real(ge=-ANGLE_LIMIT, le=ANGLE_LIMIT)  # [rad]
+Rate = real(ge=-RATE_LIMIT, le=RATE_LIMIT)  # [rad/s]
+Speed = real(gt=0.0, le=SPEED_LIMIT)  # [m/s]
+Instant = real(ge=0.0, le=TIME_LIMIT)  # [s]
+Torque = real(ge=-TORQUE_LIMIT, le=TORQUE_LIMIT)  # [N m]
+MIN_CONTROL_PERIOD = 1e-6  # [s]: a 1 MHz control loop
+MIN_HOLD_TIME = 1e-6  # [s]
+MIN_GUARD_FLOOR = 1e-12  # [rad]
+MAX_TEXT = 200  # [characters] of a name
+MAX_DESCRIPTION = 4000  # [characters] of a description
 
 
 class LawTable:
@@ -52,15 +67,19 @@ class LawTable:
                 raise PydanticCustomError("law_table", "expected a table of the law's gains")
             name = value.get("law", registry.DEFAULT_OUTER if kind == "outer"
                              else registry.DEFAULT_INNER)
+            if not isinstance(name, str):
+                raise PydanticCustomError("law_name", "law must be the name of a law, got "
+                                          "{given}", {"given": shown(name)})
             try:
                 law = (registry.outer_law(name) if kind == "outer"
-                       else registry.inner_law(str(name)))
-            except UserError as exc:
-                raise PydanticCustomError("unknown_law", str(exc)) from None
+                       else registry.inner_law(name))
+            except UserError as exc:  # the message goes through ctx: it may hold braces
+                raise PydanticCustomError("unknown_law", "{message}",
+                                          {"message": str(exc)}) from None
             if kind == "inner" and name in registry.inner_presets():
-                raise PydanticCustomError(
-                    "law_preset", f"{name!r} names a preset, not a law: write law = "
-                    f"{law.name!r} and set its gains (or use controller_config({name!r}))")
+                raise PydanticCustomError("law_preset", "{message}", {"message": (
+                    f"{name!r} names a preset, not a law: write law = {law.name!r} and set "
+                    f"its gains (or use controller_config({name!r}))")})
             return law_model(law).model_validate({**value, "law": law.name})
 
         return core_schema.no_info_plain_validator_function(
@@ -75,24 +94,25 @@ class _Strict(BaseModel):
 class InitialState(_Strict):
     """Initial pose [m, m, rad] and wheel angles [rad] and speeds [rad/s]."""
 
-    x: FiniteFloat = 0.0
-    y: FiniteFloat = 0.0
-    theta: FiniteFloat = 0.0
-    phi_r: FiniteFloat = 0.0
-    phi_l: FiniteFloat = 0.0
-    phi_r_dot: FiniteFloat = 0.0
-    phi_l_dot: FiniteFloat = 0.0
+    x: Position = 0.0
+    y: Position = 0.0
+    theta: Angle = 0.0
+    phi_r: Angle = 0.0
+    phi_l: Angle = 0.0
+    phi_r_dot: Rate = 0.0
+    phi_l_dot: Rate = 0.0
 
     def as_tuple(self) -> tuple[float, ...]:
         return (self.x, self.y, self.theta, self.phi_r, self.phi_l, self.phi_r_dot, self.phi_l_dot)
 
 
 class SimSettings(_Strict):
-    """Duration t_final [s], control period [s] (zero-order hold), RK4 substeps per period."""
+    """Duration t_final [s], control period [s] (zero-order hold), RK4 substeps per period;
+    at most ``MAX_STEPS`` periods and ``MAX_TOTAL_SUBSTEPS`` RK4 steps in all."""
 
-    t_final: PositiveFloat = 10.0
-    control_period: PositiveFloat = 1e-3
-    substeps: Annotated[int, Field(ge=1, le=1000)] = 4
+    t_final: real(gt=0.0, le=TIME_LIMIT) = 10.0
+    control_period: real(ge=MIN_CONTROL_PERIOD, le=TIME_LIMIT) = 1e-3
+    substeps: integer(ge=1, le=1000) = 4
 
     @model_validator(mode="after")
     def _whole_number_of_periods(self) -> SimSettings:
@@ -101,8 +121,16 @@ class SimSettings(_Strict):
             raise ValueError(
                 f"t_final ({self.t_final}) must be a whole number of control periods "
                 f"({self.control_period})")
-        if round(n) > 50_000_000:
-            raise ValueError("t_final / control_period exceeds 5e7 steps")
+        if round(n) < 1:
+            raise ValueError(f"t_final ({self.t_final}) is shorter than one control period "
+                             f"({self.control_period})")
+        if round(n) > MAX_STEPS:
+            raise ValueError(f"t_final / control_period = {round(n):.3g} exceeds {MAX_STEPS:.0e} "
+                             f"steps")
+        if round(n) * self.substeps > MAX_TOTAL_SUBSTEPS:
+            raise ValueError(f"{round(n):.3g} steps of {self.substeps} substeps exceed "
+                             f"{MAX_TOTAL_SUBSTEPS:.0e} RK4 steps in all: lower substeps or "
+                             f"t_final")
         return self
 
     @property
@@ -113,18 +141,18 @@ class SimSettings(_Strict):
 class TorqueStep(_Strict):
     """From time t [s] on, hold torques torque_right, torque_left [N m]."""
 
-    t: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
-    torque_right: FiniteFloat = 0.0
-    torque_left: FiniteFloat = 0.0
+    t: Instant
+    torque_right: Torque = 0.0
+    torque_left: Torque = 0.0
 
 
 class OpenLoopController(_Strict):
     """Constant wheel torques [N m] from t = 0, optionally changed by later ``steps``."""
 
     type: Literal["open-loop"] = "open-loop"
-    torque_right: FiniteFloat = 0.0
-    torque_left: FiniteFloat = 0.0
-    steps: list[TorqueStep] = []
+    torque_right: Torque = 0.0
+    torque_left: Torque = 0.0
+    steps: Annotated[list[TorqueStep], Field(max_length=MAX_LIST_ITEMS)] = []
 
 
 class CascadeController(_Strict):
@@ -142,15 +170,18 @@ class CascadeController(_Strict):
     outer: Annotated[Any, LawTable("outer")] = None
     inner: Annotated[Any, LawTable("inner")] = None
     model: RobotParams | None = None
-    torque_limit: Annotated[float, Field(gt=0.0)] = math.inf
-    guard_floor: PositiveFloat = 1e-4
-    derivative_filter: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 0.002
+    torque_limit: real(finite=False, gt=0.0) = math.inf
+    guard_floor: real(ge=MIN_GUARD_FLOOR, le=GAIN_LIMIT) = 1e-4
+    derivative_filter: real(ge=0.0, le=TIME_LIMIT) = 0.002
 
     @field_validator("torque_limit")
     @classmethod
     def _not_nan(cls, value: float) -> float:
         if math.isnan(value):
             raise ValueError("must be a number (inf for no limit), got nan")
+        if math.isfinite(value) and value > TORQUE_LIMIT:
+            raise ValueError(f"must be at most {TORQUE_LIMIT:g} N m (inf for no limit), "
+                             f"got {value!r}")
         return value
 
 
@@ -158,11 +189,11 @@ class CircleReference(_Strict):
     """x_d = c_x + R cos(Ωt + φ₀), y_d = c_y + R sin(Ωt + φ₀); Ω > 0 is counter-clockwise."""
 
     type: Literal["circle"] = "circle"
-    center_x: FiniteFloat = 1.0
-    center_y: FiniteFloat = 1.0
-    radius: PositiveFloat = 1.0
-    omega: FiniteFloat = 1.0
-    phase: FiniteFloat = 0.0
+    center_x: Position = 1.0
+    center_y: Position = 1.0
+    radius: Length = 1.0
+    omega: Rate = 1.0
+    phase: Angle = 0.0
 
     @field_validator("omega")
     @classmethod
@@ -181,10 +212,10 @@ class LineReference(_Strict):
     """Straight line p_d = (x0, y0) + speed · t · (cos heading, sin heading); speed [m/s] > 0."""
 
     type: Literal["line"] = "line"
-    x0: FiniteFloat = 0.0
-    y0: FiniteFloat = 0.0
-    heading: FiniteFloat = 0.0
-    speed: PositiveFloat = 0.5
+    x0: Position = 0.0
+    y0: Position = 0.0
+    heading: Angle = 0.0
+    speed: Speed = 0.5
 
     def as_vector(self):
         from ddmr.kernel.references import line_vector
@@ -196,10 +227,10 @@ class FigureEightReference(_Strict):
     v_d ≥ 0.66 |AΩ| > 0 everywhere. A [m] > 0, Ω [rad/s] ≠ 0 (sign sets the direction)."""
 
     type: Literal["figure-eight"] = "figure-eight"
-    center_x: FiniteFloat = 0.0
-    center_y: FiniteFloat = 0.0
-    amplitude: PositiveFloat = 2.0
-    omega: FiniteFloat = 0.5
+    center_x: Position = 0.0
+    center_y: Position = 0.0
+    amplitude: Length = 2.0
+    omega: Rate = 0.5
 
     @field_validator("omega")
     @classmethod
@@ -220,15 +251,22 @@ class WaypointsReference(_Strict):
     first/last chord with zero acceleration."""
 
     type: Literal["waypoints"] = "waypoints"
-    points: list[tuple[FiniteFloat, FiniteFloat]] = [(0.0, 0.0), (2.0, 1.0), (4.0, 0.0),
-                                                     (6.0, 1.0)]
-    times: list[FiniteFloat] | None = None
-    speed: PositiveFloat = 0.5
+    points: Annotated[list[tuple[Position, Position]], Field(max_length=MAX_LIST_ITEMS)] = [
+        (0.0, 0.0), (2.0, 1.0), (4.0, 0.0), (6.0, 1.0)]
+    times: Annotated[list[real(ge=-TIME_LIMIT, le=TIME_LIMIT)] | None,
+                     Field(max_length=MAX_LIST_ITEMS)] = None
+    speed: Speed = 0.5
     degree: Literal[3, 5, 7] = 5
 
     @model_validator(mode="after")
     def _buildable(self) -> WaypointsReference:
-        self.as_vector()  # raises ValueError with the reason
+        import numpy as np
+
+        with np.errstate(all="ignore"):
+            vector = self.as_vector()  # raises ValueError with the reason
+        if not np.all(np.isfinite(vector)):
+            raise ValueError("the spline through these waypoints is not finite: space the "
+                             "points or times further apart")
         return self
 
     def as_vector(self):
@@ -239,18 +277,23 @@ class WaypointsReference(_Strict):
 class MatchedUncertainty(_Strict):
     """ρ(t) = amplitude · sin(frequency · t) [rad/s²] added to each wheel's acceleration."""
 
-    amplitude: FiniteFloat = 0.0
-    frequency: FiniteFloat = 20.0
+    amplitude: real(ge=-ACCELERATION_LIMIT, le=ACCELERATION_LIMIT) = 0.0
+    frequency: real(ge=-FREQUENCY_LIMIT, le=FREQUENCY_LIMIT) = 20.0
 
 
 class ExternalTorque(_Strict):
     """Gaussian torque [N m] on each wheel, held for hold_time [s], on from t_on_* [s]."""
 
-    variance: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 0.0
-    mean: FiniteFloat = 0.0
-    hold_time: PositiveFloat = 0.1
-    t_on_right: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 3.0
-    t_on_left: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 5.0
+    variance: real(ge=0.0, le=TORQUE_LIMIT**2) = 0.0
+    mean: Torque = 0.0
+    hold_time: real(ge=MIN_HOLD_TIME, le=TIME_LIMIT) = 0.1
+    t_on_right: Instant = 3.0
+    t_on_left: Instant = 5.0
+
+    @property
+    def on(self) -> bool:
+        """Whether samples are drawn at all (``ddmr.sim.disturbances``)."""
+        return self.variance != 0.0 or self.mean != 0.0
 
 
 class Disturbance(_Strict):
@@ -260,7 +303,33 @@ class Disturbance(_Strict):
     external: ExternalTorque = ExternalTorque()
 
 
+def _printable(allowed: str) -> AfterValidator:
+    """Text of printable characters (and those ``allowed``): no control characters, which
+    would reach file names, figure titles and terminals."""
+
+    def check(value: str) -> str:
+        bad = next((c for c in value if not (c.isprintable() or c in allowed)), None)
+        if bad is not None:
+            raise ValueError(f"must be printable text, without {shown(bad)}")
+        return value
+
+    return AfterValidator(check)
+
+
+def check_held_samples(sim: SimSettings, disturbance: Disturbance) -> None:
+    """ValueError when the external torque would need more than ``MAX_HELD_SAMPLES`` samples
+    per wheel (one per hold_time over t_final) [``ddmr.sim.disturbances``]."""
+    ext = disturbance.external
+    if ext.on and sim.t_final / ext.hold_time > MAX_HELD_SAMPLES:
+        raise ValueError(
+            f"disturbance.external.hold_time = {ext.hold_time:g} s over t_final = "
+            f"{sim.t_final:g} s needs {sim.t_final / ext.hold_time:.3g} torque samples per "
+            f"wheel (at most {MAX_HELD_SAMPLES:.0e}): raise hold_time")
+
+
 Controller = Annotated[Union[OpenLoopController, CascadeController], Field(discriminator="type")]
+
+
 def _type_discriminator(default: str):
     def pick(value):
         if isinstance(value, dict):
@@ -279,15 +348,20 @@ Reference = Annotated[
 class Scenario(_Strict):
     """A complete experiment: robot, start, timing, controller, reference, disturbance, seed."""
 
-    name: str = "custom"
-    description: str = ""
-    seed: Annotated[int, Field(ge=0, strict=True)] = 0
+    name: Annotated[str, Field(min_length=1, max_length=MAX_TEXT), _printable("")] = "custom"
+    description: Annotated[str, Field(max_length=MAX_DESCRIPTION), _printable("\t\n")] = ""
+    seed: Annotated[int, Field(ge=0, lt=SEED_END, strict=True)] = 0
     robot: RobotParams = RobotParams()
     initial: InitialState = InitialState()
     sim: SimSettings = SimSettings()
     controller: Controller = OpenLoopController()
     reference: Reference = CircleReference()
     disturbance: Disturbance = Disturbance()
+
+    @model_validator(mode="after")
+    def _held_samples(self) -> Scenario:
+        check_held_samples(self.sim, self.disturbance)
+        return self
 
     @model_validator(mode="after")
     def _reference_feasible(self) -> Scenario:
@@ -298,11 +372,11 @@ class Scenario(_Strict):
             end = float(vec[2 + int(vec[0])])
             if self.sim.t_final > end + 1e-9:
                 raise ValueError(
-                    f"reference 'waypoints' in scenario {self.name!r} ends at t = {end:g} s, "
+                    f"reference 'waypoints' in scenario {shown(self.name)} ends at t = {end:g} s, "
                     f"before t_final = {self.sim.t_final:g} s: add waypoints, lower t_final or "
                     f"(without times) lower the speed")
         check_feasible(REFERENCE_KINDS[ref.type], ref.as_vector(), self.sim.t_final,
-                       name=ref.type, context=f" in scenario {self.name!r}")
+                       name=ref.type, context=f" in scenario {shown(self.name)}")
         return self
 
     @property

@@ -15,18 +15,21 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from ddmr.config.loader import deep_copy, describe_validation_error, set_dotted
-from ddmr.config.schema import Scenario
-from ddmr.errors import ScenarioError
+from ddmr.config.loader import deep_copy, set_dotted
+from ddmr.config.messages import describe_validation_error
+from ddmr.config.numbers import validate_seed
+from ddmr.config.schema import Scenario, check_held_samples
+from ddmr.errors import ScenarioError, shown
 
 __all__ = ["scenario_for", "split_seed"]
 
 
 def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
-    parts = key.split(".")
-    if not key or any(not p for p in parts):
-        raise ScenarioError(f"variation key {key!r}: expected a dotted key such as initial.x")
-    set_dotted(data, parts, value, f"variation key {key!r}")
+    parts = key.split(".") if isinstance(key, str) else []
+    if not parts or any(not p for p in parts):
+        raise ScenarioError(f"variation key {shown(key)}: expected a dotted key such as "
+                            f"initial.x")
+    set_dotted(data, parts, value, f"variation key {shown(key)}")
 
 
 def split_seed(variation: Mapping[str, Any]) -> tuple[dict[str, Any], Any]:
@@ -40,16 +43,14 @@ def split_seed(variation: Mapping[str, Any]) -> tuple[dict[str, Any], Any]:
                                                  pool_size=seed.pool_size)
     if seed is None:
         return overrides, seed
-    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
-        return overrides, int(seed)
-    raise ScenarioError(f"variation seed: expected a non-negative int or a SeedSequence, got "
-                        f"{seed!r}")
+    return overrides, validate_seed(seed, "variation seed")
 
 
-# Scenario-level validators read only these top-level fields; an override confined to other
-# sections can be validated section by section (every field and sub-model validator still runs)
+# Scenario-level validators read only these top-level fields (and ``_held_samples`` the
+# disturbance, checked below by ``check_held_samples``); an override confined to other sections
+# can be validated section by section (every field and sub-model validator still runs)
 _WHOLE_SCENARIO_FIELDS = frozenset({"name", "reference", "sim"})
-_KNOWN_SCENARIO_VALIDATORS = frozenset({"_reference_feasible"})
+_KNOWN_SCENARIO_VALIDATORS = frozenset({"_reference_feasible", "_held_samples"})
 _section_adapters: dict[str, Any] = {}
 
 
@@ -78,12 +79,8 @@ def _full_validate(scenario: Scenario, overrides: Mapping[str, Any],
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        try:
-
-            message = describe_validation_error(exc, data, scenario.name)
-        except Exception:  # pragma: no cover - formatting is best effort
-            message = str(exc).splitlines()[0]
-        raise ScenarioError(message) from None
+        raise ScenarioError(describe_validation_error(exc, data, shown(scenario.name))
+                            ) from None
 
 
 def scenario_for(scenario: Scenario, overrides: Mapping[str, Any],
@@ -115,6 +112,8 @@ def scenario_for(scenario: Scenario, overrides: Mapping[str, Any],
             for rest, value in items.items():
                 _set_dotted(data, rest, value)
             updates[head] = _section_adapter(head).validate_python(data)
-        except (ValidationError, ScenarioError):
+            if head == "disturbance":
+                check_held_samples(scenario.sim, updates[head])
+        except (ValidationError, ScenarioError, ValueError):
             return _full_validate(scenario, overrides, base)  # for its error message
     return scenario.model_copy(update=updates)
