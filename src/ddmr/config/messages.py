@@ -92,7 +92,9 @@ def describe_validation_error(exc: ValidationError, data: Any = None, origin: st
     """One line: ``origin: path: problem; path: problem…`` (``data``, the validated input, is
     accepted for compatibility and not needed)."""
     errors = exc.errors()
-    lines = [f"{field_path(e['loc'])}: {_message(e)}" for e in errors[:MAX_ERRORS_SHOWN]]
+    # a scenario-wide rule (empty location) names its fields in its own message
+    lines = [f"{field_path(e['loc'])}: {_message(e)}" if e["loc"] else _message(e)
+             for e in errors[:MAX_ERRORS_SHOWN]]
     if len(errors) > MAX_ERRORS_SHOWN:
         lines.append(f"and {len(errors) - MAX_ERRORS_SHOWN} more problems")
     head = f"{origin}: " if origin else ""

@@ -322,7 +322,7 @@ def check_held_samples(sim: SimSettings, disturbance: Disturbance) -> None:
     ext = disturbance.external
     if ext.on and sim.t_final / ext.hold_time > MAX_HELD_SAMPLES:
         raise ValueError(
-            f"disturbance.external.hold_time = {ext.hold_time:g} s over t_final = "
+            f"disturbance.external.hold_time: {ext.hold_time:g} s over t_final = "
             f"{sim.t_final:g} s needs {sim.t_final / ext.hold_time:.3g} torque samples per "
             f"wheel (at most {MAX_HELD_SAMPLES:.0e}): raise hold_time")
 
