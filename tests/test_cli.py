@@ -142,9 +142,11 @@ def test_default_scenario_and_output_dir(tmp_path):
 
 
 def test_divergent_run_exits_3_and_keeps_partial_results(tmp_path):
-    # 1e9 N m on each wheel drives the wheel speeds past the kernel's 1e10 rad/s limit
+    # 1e6 N m (the largest torque a scenario takes) on each wheel of a 12 g robot drives the
+    # wheel speeds past the kernel's 1e10 rad/s limit
     result = ddmr("run", "open-loop-forward", "--out", str(tmp_path), "--set", "sim.t_final=1",
-                  "--set", "controller.torque_right=1e9", "--set", "controller.torque_left=1e9")
+                  "--set", "controller.torque_right=1e6", "--set", "controller.torque_left=1e6",
+                  "--set", "robot={m_c=0.01, m_w=0.001, I_w=1e-6}")
     assert result.returncode == 3
     assert result.stderr.count("\n") == 1 and "Traceback" not in result.stderr
     assert "signal 'phi_r_dot'" in result.stderr and "at t = " in result.stderr

@@ -28,9 +28,11 @@ def cascade_result():
 
 @pytest.fixture(scope="module")
 def diverged_result():
-    # 1e9 N m per wheel: wheel speeds pass the kernel's 1e10 rad/s state limit within 1 s
+    # 1e6 N m per wheel of a 12 g robot: wheel speeds pass the kernel's 1e10 rad/s state limit
+    # within 1 s
     return simulate(load_scenario("open-loop-forward", [
-        "controller.torque_right=1e9", "controller.torque_left=1e9", "sim.t_final=1"]))
+        "controller.torque_right=1e6", "controller.torque_left=1e6", "sim.t_final=1",
+        "robot={m_c=0.01, m_w=0.001, I_w=1e-6}"]))
 
 
 def _leftovers(directory):

@@ -24,6 +24,7 @@ from ddmr.sim.inputs import build_inputs
 from ddmr.sim.simulate import simulate, simulate_inputs
 
 TABLE_5_1 = RobotParams()
+LIGHT = RobotParams(m_c=0.01, m_w=0.001, I_w=1e-6)  # 12 g: 1e6 N m spins its wheels past 1e10 rad/s
 
 
 def _body_rhs(robot: RobotParams, tau_r: float, tau_l: float, coriolis_sign: float = 1.0):
@@ -246,12 +247,12 @@ def test_state_above_limit_is_caught_with_its_name():
     """Enormous equal torques: pure translation (θ̇ = 0, so no Coriolis), constant wheel
     acceleration α = τ / (M̄₁₁ + M̄₁₂). The first sample where a state exceeds 1e10, and which
     state that is, follow from the closed form φ̇ = α t, φ = α t²/2, x = r α t²/2."""
-    tau = 1e9  # [N m]
-    scenario = _open_loop(tau, tau, t_final=1.0)
+    tau = 1e6  # [N m], the largest a scenario takes, on a 12 g robot
+    scenario = _open_loop(tau, tau, t_final=1.0, robot=LIGHT)
     res = simulate(scenario)
     assert res.divergence is not None
-    r = TABLE_5_1.r
-    alpha = _straight_line_acceleration(TABLE_5_1, tau) / r  # [rad/s²]
+    r = LIGHT.r
+    alpha = _straight_line_acceleration(LIGHT, tau) / r  # [rad/s²]
     t = np.arange(scenario.sim.n_steps + 1) * scenario.sim.control_period
     closed = {"x": r * alpha * t**2 / 2, "phi_r": alpha * t**2 / 2, "phi_r_dot": alpha * t}
     first = {name: int(np.argmax(np.abs(v) > STATE_LIMIT)) for name, v in closed.items()
@@ -307,8 +308,8 @@ def test_recording_every_kth_sample_keeps_those_rows_and_the_same_metrics(every)
 
 
 def test_recording_a_diverging_run_every_kth_sample():
-    tau = 1e9  # the run of test_state_above_limit_is_caught_with_its_name
-    scenario = _open_loop(tau, tau, t_final=1.0)
+    tau = 1e6  # the run of test_state_above_limit_is_caught_with_its_name
+    scenario = _open_loop(tau, tau, t_final=1.0, robot=LIGHT)
     full = simulate(scenario)
     part = simulate(scenario, record=3)
     assert part.divergence == full.divergence and part.samples == full.samples

@@ -63,7 +63,7 @@ REPRODUCTIONS = [
     ("sim.t_final=1000000", "sim: t_final / control_period = 1e+09 exceeds 5e+07 steps"),
     ("sim={t_final=40000, substeps=100}", "sim: 4e+07 steps of 100 substeps exceed 1e+09 RK4"),
     ("reference.omega=1e9", "reference.omega: input should be less than or equal to 10000"),
-    ("initial.phi_r_dot=-1e5", "initial.phi_r_dot: input should be greater than or equal to"),
+    ("initial.phi_r_dot=-1e13", "initial.phi_r_dot: input should be greater than or equal to"),
     ("name=''", "name: string should have at least 1 character"),
     ('name="a\\u001b[2Jb"', "name: must be printable text, without '\\x1b'"),
     ("robot={m_c=1e6, m_w=1e-6, D=1e3, r=1e-3, a=0, I_c=1e-9, I_m=1e-9, I_w=1e-9}",
@@ -244,7 +244,8 @@ def test_docs_bounds_tables_state_the_code():
             row(f"robot.{name}")
     assert f"{MAX_MASS_CONDITION:.0e}".replace("e+0", "e") in text
     symmetric = {"initial.x": numbers.POSITION_LIMIT, "initial.theta": numbers.ANGLE_LIMIT,
-                 "initial.phi_r_dot": numbers.RATE_LIMIT,
+                 "initial.phi_r_dot": numbers.INITIAL_SPEED_LIMIT,
+                 "omega": numbers.RATE_LIMIT,
                  "controller.torque_right": numbers.TORQUE_LIMIT,
                  "disturbance.external.mean": numbers.TORQUE_LIMIT,
                  "disturbance.matched.amplitude": numbers.ACCELERATION_LIMIT,

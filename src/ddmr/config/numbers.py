@@ -16,14 +16,15 @@ from pydantic_core import PydanticCustomError
 from ddmr.errors import ScenarioError, shown
 
 __all__ = ["real", "integer", "reject_non_number", "validate_seed", "SEED_END",
-           "POSITION_LIMIT", "ANGLE_LIMIT", "RATE_LIMIT", "SPEED_LIMIT", "TIME_LIMIT",
+           "POSITION_LIMIT", "ANGLE_LIMIT", "RATE_LIMIT", "INITIAL_SPEED_LIMIT", "SPEED_LIMIT", "TIME_LIMIT",
            "TORQUE_LIMIT", "ACCELERATION_LIMIT", "FREQUENCY_LIMIT", "GAIN_LIMIT", "INTEGER_GAIN_LIMIT", "MAX_STEPS",
            "MAX_TOTAL_SUBSTEPS", "MAX_HELD_SAMPLES", "MAX_LIST_ITEMS"]
 
 SEED_END = 2**63  # seeds are < 2**63: result.h5 attributes and Parquet columns hold int64
 POSITION_LIMIT = 1e6  # [m] positions, radii, amplitudes
 ANGLE_LIMIT = 1e6  # [rad] angles (beyond, float64 keeps under 1e-10 rad of resolution)
-RATE_LIMIT = 1e4  # [rad/s] angular rates: wheel speeds, reference Ω
+RATE_LIMIT = 1e4  # [rad/s] a reference's angular rate Ω
+INITIAL_SPEED_LIMIT = 1e12  # [rad/s] initial wheel speeds (the kernel flags > 1e10 at t = 0)
 SPEED_LIMIT = 1e4  # [m/s] reference speeds
 TIME_LIMIT = 1e6  # [s] durations and instants (11.6 days)
 TORQUE_LIMIT = 1e6  # [N m] open-loop torques, actuator limits, disturbance means

@@ -18,7 +18,8 @@ from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Fiel
                       model_validator)
 from pydantic_core import PydanticCustomError, core_schema
 
-from ddmr.config.numbers import (ACCELERATION_LIMIT, ANGLE_LIMIT, FREQUENCY_LIMIT, GAIN_LIMIT, MAX_HELD_SAMPLES, MAX_LIST_ITEMS,
+from ddmr.config.numbers import (ACCELERATION_LIMIT, ANGLE_LIMIT, FREQUENCY_LIMIT, GAIN_LIMIT,
+                                 INITIAL_SPEED_LIMIT, MAX_HELD_SAMPLES, MAX_LIST_ITEMS,
                                  MAX_STEPS, MAX_TOTAL_SUBSTEPS, POSITION_LIMIT, RATE_LIMIT,
                                  SEED_END, SPEED_LIMIT, TIME_LIMIT, TORQUE_LIMIT, integer, real)
 from ddmr.config.params import RobotParams
@@ -34,6 +35,9 @@ Position = real(ge=-POSITION_LIMIT, le=POSITION_LIMIT)  # [m]
 Length = real(gt=0.0, le=POSITION_LIMIT)  # [m] radii, amplitudes
 Angle = real(ge=-ANGLE_LIMIT, le=ANGLE_LIMIT)  # [rad]
 Rate = real(ge=-RATE_LIMIT, le=RATE_LIMIT)  # [rad/s]
+# [rad/s] an initial wheel speed: numerical only, since a start beyond the kernel's state limit
+# (1e10) is reported as a divergence at t = 0
+WheelSpeed = real(ge=-INITIAL_SPEED_LIMIT, le=INITIAL_SPEED_LIMIT)
 Speed = real(gt=0.0, le=SPEED_LIMIT)  # [m/s]
 Instant = real(ge=0.0, le=TIME_LIMIT)  # [s]
 Torque = real(ge=-TORQUE_LIMIT, le=TORQUE_LIMIT)  # [N m]
@@ -99,8 +103,8 @@ class InitialState(_Strict):
     theta: Angle = 0.0
     phi_r: Angle = 0.0
     phi_l: Angle = 0.0
-    phi_r_dot: Rate = 0.0
-    phi_l_dot: Rate = 0.0
+    phi_r_dot: WheelSpeed = 0.0
+    phi_l_dot: WheelSpeed = 0.0
 
     def as_tuple(self) -> tuple[float, ...]:
         return (self.x, self.y, self.theta, self.phi_r, self.phi_l, self.phi_r_dot, self.phi_l_dot)
