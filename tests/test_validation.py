@@ -174,8 +174,9 @@ def test_union_tags_do_not_leak_into_paths():
     assert msg == "t.toml: reference: consecutive waypoints must differ"
     msg = _refused(overrides=["controller.inner={law='ntsmc', p=3, q=5, cascade=1}"])
     assert msg == "thesis-circle: controller.inner.cascade: unknown field"
-    assert "controller.inner: law must be the name of a law, got [1]" in _refused(
-        overrides=["controller.inner.law=[1]"])
+    for which in ("outer", "inner"):  # a list used to raise TypeError (unhashable)
+        assert f"controller.{which}: law must be the name of a law, got [1]" in _refused(
+            overrides=[f"controller.{which}.law=[1]"])
 
 
 def test_empty_and_odd_encodings(tmp_path, monkeypatch):
