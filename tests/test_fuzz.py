@@ -22,8 +22,8 @@ import tomli_w
 from typer.testing import CliRunner
 
 from ddmr.cli import app
-from ddmr.config import (apply_overrides, builtin_names, load_scenario, load_scenario_text, scenario_to_dict,
-                         scenario_to_toml)
+from ddmr.config import (apply_overrides, builtin_names, load_scenario, load_scenario_text,
+                         scenario_to_dict, scenario_to_toml)
 from ddmr.config.limits import MAX_INPUT_BYTES
 from ddmr.config.registry import inner_laws, outer_laws
 from ddmr.errors import UserError
@@ -263,7 +263,8 @@ def test_malformed_scenario_texts():
     for _ in range(N_TEXT_CASES):
         label, text, overrides = _text_case(rng)
         cases.append((label, lambda t=text, o=overrides: load_scenario_text(t, o),
-                      lambda t=text, o=overrides: apply_overrides(tomllib.loads(t.lstrip("\ufeff")), o)))
+                      lambda t=text, o=overrides: apply_overrides(
+                          tomllib.loads(t.removeprefix("\ufeff")), o)))
     counts = _run_cases(cases)
     # the mix exercises both sides
     assert counts["refused"] > N_TEXT_CASES // 2 and counts["ok"] > N_TEXT_CASES // 20, counts

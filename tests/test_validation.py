@@ -139,13 +139,20 @@ def test_sweep_seed_option_is_validated(tmp_path):
     ("x = " + "{a = " * 331 + "1" + "}" * 331 + "\n", "tables or arrays nested more than 32"),
     ("x = " + "[" * 495 + "]" * 495 + "\n", "tables or arrays nested more than 32 deep (at "
                                             "line 1)"),
-    ("k" * (MAX_KEY_LENGTH + 1) + " = 1\n", f"t.toml: key 'kkkkkkkkkkkkkkkkkkkkkkkkk"),
+    ("k" * (MAX_KEY_LENGTH + 1) + " = 1\n", "t.toml: key 'kkkkkkkkkkkkkkkkkkkkkkkkk"),
     ("x = " + "9" * 5000 + "\n", "t.toml: invalid TOML: Exceeds the limit (4300 digits)"),
     ("#" * (MAX_INPUT_BYTES + 1), f"t.toml: input larger than {MAX_INPUT_BYTES} bytes"),
     ('name = "\udce9"\n', "t.toml: not UTF-8 text (character '\\udce9' at offset 8)"),
 ])
 def test_input_limits_are_checked_before_parsing(text, expected):
     assert expected in _refused(text=text)
+
+
+def test_a_string_closed_by_extra_quotes_does_not_hide_what_follows():
+    deep = "[" * 400 + "]" * 400
+    for closing in ('description = """a""""\n', "description = '''a''''\n"):
+        assert load_scenario_text(closing).description == "a" + closing[-5]
+        assert "nested more than 32 deep (at line 2)" in _refused(text=f"{closing}x = {deep}\n")
 
 
 def test_limits_skip_strings_and_comments():

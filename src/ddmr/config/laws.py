@@ -10,7 +10,6 @@ knows how to hand its values to the kernel (``kernel_gains``).
 
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 from typing import Annotated, Any, Literal
 

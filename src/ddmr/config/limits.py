@@ -15,7 +15,7 @@ from typing import Any, BinaryIO, TextIO
 from ddmr.errors import ScenarioError, shown
 
 __all__ = ["MAX_INPUT_BYTES", "MAX_NESTING", "MAX_KEY_LENGTH", "MAX_OVERRIDE_LENGTH",
-           "decode_input", "read_limited", "check_text", "check_tree"]
+           "decode_input", "read_limited", "check_size", "check_text", "check_tree"]
 
 MAX_INPUT_BYTES = 1 << 20  # a scenario file or stdin: 1 MiB (built-ins are ~1 KiB)
 MAX_NESTING = 32  # levels of tables, arrays and dotted-key parts (a scenario needs 4)
@@ -60,7 +60,7 @@ def check_size(text: str, origin: str) -> str:
                             f" at offset {exc.start})") from None
     if size > MAX_INPUT_BYTES:
         raise ScenarioError(f"{origin}: input larger than {MAX_INPUT_BYTES} bytes")
-    return text[1:] if text.startswith("\ufeff") else text
+    return text.removeprefix("\ufeff")
 
 
 def _line(text: str, pos: int) -> int:
@@ -102,15 +102,16 @@ def check_text(text: str, origin: str) -> str:
 
 
 def _string_end(text: str, opener: str, pos: int) -> int:
-    """Index just past the string opened by ``opener`` before ``pos``, or -1."""
+    """Index just past the string opened by ``opener`` before ``pos`` (at the newline that
+    ends an unterminated one-line string), or -1 when a multi-line string never ends."""
     closer = _CLOSE[opener]
     while (match := closer.search(text, pos)) is not None:
         pos = match.end()
         token = match.group()
         if token == opener:
             return pos
-        if token == "\n":  # one-line strings end at the line: an error tomllib reports
-            return -1
+        if token == "\n":  # a one-line string ends at the line (an error tomllib reports,
+            return pos - 1  # unless a multi-line string closed with extra quotes: """a"""")
     return -1
 
 

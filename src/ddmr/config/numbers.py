@@ -16,8 +16,9 @@ from pydantic_core import PydanticCustomError
 from ddmr.errors import ScenarioError, shown
 
 __all__ = ["real", "integer", "reject_non_number", "validate_seed", "SEED_END",
-           "POSITION_LIMIT", "ANGLE_LIMIT", "RATE_LIMIT", "INITIAL_SPEED_LIMIT", "SPEED_LIMIT", "TIME_LIMIT",
-           "TORQUE_LIMIT", "ACCELERATION_LIMIT", "FREQUENCY_LIMIT", "GAIN_LIMIT", "INTEGER_GAIN_LIMIT", "MAX_STEPS",
+           "POSITION_LIMIT", "ANGLE_LIMIT", "RATE_LIMIT", "INITIAL_SPEED_LIMIT",
+           "SPEED_LIMIT", "TIME_LIMIT", "TORQUE_LIMIT", "ACCELERATION_LIMIT",
+           "FREQUENCY_LIMIT", "GAIN_LIMIT", "INTEGER_GAIN_LIMIT", "MAX_STEPS",
            "MAX_TOTAL_SUBSTEPS", "MAX_HELD_SAMPLES", "MAX_LIST_ITEMS"]
 
 SEED_END = 2**63  # seeds are < 2**63: result.h5 attributes and Parquet columns hold int64

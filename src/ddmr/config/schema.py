@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator,
-                      model_validator)
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag,
+                      field_validator, model_validator)
 from pydantic_core import PydanticCustomError, core_schema
 
 from ddmr.config.numbers import (ACCELERATION_LIMIT, ANGLE_LIMIT, FREQUENCY_LIMIT, GAIN_LIMIT,
