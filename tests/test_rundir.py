@@ -276,7 +276,9 @@ def test_undecodable_input_is_refused_before_simulating(tmp_path):
     result = subprocess.run(DDMR + ["run", "-", "--out", str(tmp_path / "o")],
                             input=b"name='\xe9'\n", capture_output=True, timeout=300, env=ENV)
     assert result.returncode == 2 and b"Traceback" not in result.stderr
-    assert b"name: not valid UTF-8" in result.stderr and not (tmp_path / "o").exists()
+    # the loader refuses the bytes as it reads them (check_text guards the Python API)
+    assert result.stderr == b"error: <stdin>: not UTF-8 text (byte 0xe9 at offset 6)\n"
+    assert not (tmp_path / "o").exists()
 
 
 # --- the resource budget -------------------------------------------------------------------------
@@ -310,23 +312,30 @@ def test_estimate_is_within_a_factor_two_of_the_measured_peak(tmp_path, name, ev
 
 
 _RSS = """
-import json, resource, sys, tempfile
+import sys, tempfile
 from pathlib import Path
 from ddmr.commands.run import write_run
 from ddmr.config import load_scenario
 from ddmr.sim import simulate
-rss = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+def status(key):
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith(key))
+
 out = Path(tempfile.mkdtemp(dir=sys.argv[1]))
-write_run(simulate(load_scenario("thesis-circle", ["sim.t_final=0.05"])), out)
-before = rss()
+write_run(simulate(load_scenario("thesis-circle", ["sim.t_final=0.05"])), out)  # compiles, loads
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")  # reset the peak resident size (VmHWM) to the current one
+before = status("VmRSS:")
 write_run(simulate(load_scenario("thesis-circle", ["sim.t_final=100"])), out)
-print(rss() - before)
+print(status("VmHWM:") - before)
 """
 
 
 def test_estimate_with_figures_is_within_a_factor_two_of_the_resident_growth(tmp_path):
     """Figures: tracemalloc would slow matplotlib tenfold, so measure the process's peak
-    resident memory (ru_maxrss) above that of a tiny run instead."""
+    resident memory (Linux's VmHWM, reset after a tiny run that compiles and imports what the
+    run needs) above its resident memory before the run."""
     grown = int(subprocess.run([sys.executable, "-c", _RSS, str(tmp_path)], env=ENV, text=True,
                                capture_output=True, timeout=300, check=True).stdout)
     est = estimate_resources(load_scenario("thesis-circle", ["sim.t_final=100"]), 1,
