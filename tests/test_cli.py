@@ -1,18 +1,25 @@
-"""`ddmr run`, `ddmr show`, `ddmr scenarios`, mostly as real subprocesses (exit codes, stderr)."""
+"""`ddmr run`, `ddmr show`, `ddmr scenarios`, mostly as real subprocesses (exit codes, stderr);
+output naming, --version, `python -m ddmr`, help text."""
 
 from __future__ import annotations
 
 import json
+import re
 import shlex
 import subprocess
 import sys
+from pathlib import Path
 
 import h5py
 import matplotlib.pyplot as plt
 import pytest
+import typer
 from typer.testing import CliRunner
 
+from ddmr._version import __version__
 from ddmr.cli import app
+from ddmr.commands import reproduce
+from ddmr.commands.run import output_dir_for
 from ddmr.analysis.metrics import compute_metrics
 from ddmr.kernel.model.dynamics import STATE_NAMES
 from ddmr.config import builtin_description, builtin_names, load_scenario, load_scenario_text
@@ -136,9 +143,88 @@ def test_out_that_is_a_file_exits_2(tmp_path):
 def test_default_scenario_and_output_dir(tmp_path):
     result = ddmr("run", "--set", SHORT, "--no-figures", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    summary = json.loads((tmp_path / "runs" / "thesis-circle" / "summary.json").read_text())
+    (out,) = (tmp_path / "runs").iterdir()
+    assert re.fullmatch(r"thesis-circle-[0-9a-f]{8}", out.name)
+    assert result.stdout.splitlines()[-1].startswith(f"wrote runs/{out.name}/: ")
+    summary = json.loads((out / "summary.json").read_text())
     assert summary["scenario"] == "thesis-circle"
     assert summary["t_final"] == pytest.approx(0.05)
+    assert result.stderr == ""  # stderr is not a terminal: no progress
+
+
+def _run_dir(*overrides, name="thesis-circle"):
+    return output_dir_for(load_scenario(name, list(overrides)), overrides)
+
+
+def test_run_directory_is_named_after_scenario_and_override_digest():
+    assert _run_dir() == Path("runs/thesis-circle")
+    omega2 = _run_dir("reference.omega=2")
+    assert re.fullmatch(r"runs/thesis-circle-[0-9a-f]{8}", str(omega2))
+    # the same resolved values give the same directory, in any order or spelling
+    assert _run_dir("reference.omega=2.0") == omega2 == _run_dir(" reference.omega = 2")
+    assert (_run_dir("reference.omega=2", SHORT) == _run_dir(SHORT, "reference.omega=2")
+            == _run_dir("reference.omega=3", SHORT, "reference.omega=2"))
+    others = {_run_dir("reference.omega=3"), _run_dir(SHORT), _run_dir("reference.omega=2", SHORT),
+              _run_dir("robot.r=0.06")}
+    assert len(others | {omega2}) == 5 and Path("runs/thesis-circle") not in others
+    # renaming or redescribing changes nothing simulated: no digest
+    assert _run_dir("name=mine") == Path("runs/mine")
+    assert _run_dir('description="x"') == Path("runs/thesis-circle")
+    assert _run_dir(name="open-loop-cw") == Path("runs/open-loop-cw")
+
+
+def test_show_with_set_says_what_changed_in_the_description():
+    runner = CliRunner()
+    plain = load_scenario("thesis-circle").description
+    shown = runner.invoke(app, ["show", "thesis-circle", "--set", "reference.omega=2",
+                                "-s", "sim.t_final = 3"])
+    assert shown.exit_code == 0, shown.output
+    resolved = load_scenario_text(shown.stdout)
+    assert resolved.description == (f"{plain} (changed with --set reference.omega=2 --set "
+                                     f"sim.t_final = 3)")
+    assert resolved.reference.omega == 2.0 and resolved.sim.t_final == 3.0
+    own = runner.invoke(app, ["show", "thesis-circle", "--set", "reference.omega=2",
+                              "--set", 'description="two"'])
+    assert load_scenario_text(own.stdout).description == "two"
+    renamed = runner.invoke(app, ["show", "thesis-circle", "--set", "name=x"])
+    assert load_scenario_text(renamed.stdout).description == plain
+
+
+def test_version_and_python_m_ddmr():
+    for command in (DDMR, [sys.executable, "-m", "ddmr"]):
+        result = subprocess.run(command + ["--version"], capture_output=True, text=True,
+                                timeout=60)
+        assert result.returncode == 0, result.stderr
+        assert result.stdout == f"ddmr {__version__}\n"
+    scenarios = subprocess.run([sys.executable, "-m", "ddmr", "scenarios"],
+                               capture_output=True, text=True, timeout=60)
+    assert scenarios.returncode == 0 and len(scenarios.stdout.splitlines()) == len(builtin_names())
+
+
+def _help_texts():
+    """(command, help text) of every option and argument whose help holds a bracket."""
+    group = typer.main.get_command(app)
+    for name, command in group.commands.items():
+        for param in command.params:
+            text = getattr(param, "help", None) or ""
+            if "[" in text or "]" in text:
+                yield name, text
+
+
+def test_help_keeps_bracketed_text():
+    texts = list(_help_texts())
+    assert {"run", "compare", "sweep", "export"} <= {name for name, _ in texts}
+    assert any("spawn(N)[i]" in text for _, text in texts)
+    runner = CliRunner()
+    for name, text in texts:
+        shown = runner.invoke(app, [name, "--help"], terminal_width=100)
+        assert shown.exit_code == 0, shown.output
+        assert "".join(text.split()) in "".join(shown.stdout.split()), (name, text)
+    listing = "".join(runner.invoke(app, ["--help"]).stdout.split())
+    assert "--version" in listing
+    for name, command in typer.main.get_command(app).commands.items():
+        first = command.callback.__doc__.split(".")[0]  # whole, not cut at 45 characters
+        assert "".join(f"{name}{first}.".split()) in listing, name
 
 
 def test_divergent_run_exits_3_and_keeps_partial_results(tmp_path):
@@ -176,3 +262,25 @@ def test_animate_writes_gif_and_closes_figures(tmp_path):
     assert pngs and all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
     assert plt.get_fignums() == []
     assert f"wrote {tmp_path}/:" in result.output and "robot.gif" in result.output
+
+
+def test_every_command_writes_under_runs_by_default(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    runner = CliRunner()
+    compare = ["compare", "--controllers", "thesis,kanayama+pid", "--scenario", "thesis-circle",
+               "--set", SHORT, "--jobs", "1", "--no-figures"]
+    assert runner.invoke(app, compare).exit_code == 0
+    sweep = ["sweep", "thesis-circle", "--runs", "2", "--set", SHORT, "--workers", "1"]
+    first = runner.invoke(app, sweep)
+    assert first.exit_code == 0, first.output
+    again = runner.invoke(app, sweep)  # the same command finds its directory and resumes
+    assert "(0 computed now, 1 chunk(s) already on disk)" in again.stdout
+    other = runner.invoke(app, sweep[:3] + ["3"] + sweep[4:])
+    assert "(1 computed now)" in other.stdout
+    names = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert len(names) == 3, names
+    assert re.fullmatch(r"compare-thesis_kanayama\+pid-[0-9a-f]{8}", names[0])
+    assert all(re.fullmatch(r"sweep-thesis-circle-[0-9a-f]{8}", n) for n in names[1:])
+    assert (tmp_path / "runs" / names[0] / "comparison.csv").is_file()
+    assert f"wrote runs/{names[1]}/" in first.stdout or f"wrote runs/{names[2]}/" in first.stdout
+    assert reproduce.DEFAULT_OUT["thesis"] == Path("runs/reproduce-thesis")

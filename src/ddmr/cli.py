@@ -1,20 +1,60 @@
 """The ``ddmr`` command line. Each verb lives in its own module under ``ddmr.commands`` and adds
-itself to the typer app through that module's ``register(app)``."""
+itself to the typer app through that module's ``register(app)``.
+
+Help text is printed as written (``rich_markup_mode=None``: no ``[...]`` taken as markup), and
+Python warnings as one line each on stderr (``ddmr.commands.progress.show_warning``).
+"""
 
 from __future__ import annotations
 
+import re
+import warnings
+from typing import Annotated
+
 import typer
 
+from ddmr._version import __version__
 from ddmr.commands import compare, controllers, export, reproduce, run, sweep
+from ddmr.commands.progress import show_warning
 
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     help="Motion control of differential-drive mobile robots: simulate, compare, reproduce.")
 
 for _module in (run, controllers, reproduce, compare, sweep, export):
     _module.register(app)
 
 
+def _first_sentence(doc: str | None) -> str | None:
+    """The first sentence of a docstring, on one line (click would cut it at 45 characters)."""
+    if not doc:
+        return None
+    text = " ".join(doc.split())
+    match = re.search(r"\.(\s|$)", text)
+    return text[:match.start() + 1] if match else text
+
+
+for _info in app.registered_commands:
+    _info.short_help = _info.short_help or _first_sentence(_info.callback.__doc__)
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"ddmr {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[bool, typer.Option(
+        "--version", callback=_print_version, is_eager=True,
+        help="Print the version and exit.")] = False,
+) -> None:
+    """Motion control of differential-drive mobile robots: simulate, compare, reproduce."""
+
+
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point (also ``python -m ddmr``)."""
+    warnings.showwarning = show_warning
     app()

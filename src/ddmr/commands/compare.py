@@ -1,8 +1,9 @@
 """`ddmr compare`: run several controllers on identical scenarios and rank them.
 
-    ddmr compare --controllers thesis,kanayama+pid [--scenario S ...] [--out DIR]
+    ddmr compare --controllers thesis,kanayama+pid [--scenario S ...] [--out DIR] [--quiet]
     ddmr compare thesis [--out DIR]          # built-in: every controller, the thesis scenarios
 
+``DIR`` defaults to ``runs/compare-<preset or controllers>[-<digest>]`` (``naming``).
 Writes ``comparison.csv``, ``comparison.md``, ``comparison.json`` and overlay figures under
 ``DIR/figures/<scenario>/`` (see ``ddmr.studies.compare`` and docs/compare.md). Unknown
 names: one ``error:`` line, exit status 2. Runs that diverge are recorded, not fatal. Ctrl-C
@@ -18,7 +19,9 @@ from typing import Annotated
 
 import typer
 
+from ddmr.commands import naming
 from ddmr.commands.interrupt import exit_on_interrupt
+from ddmr.commands.progress import QuietOpt, display
 from ddmr.errors import UserError, exit_on_user_error
 
 __all__ = ["register", "compare_command", "PRESETS"]
@@ -45,14 +48,17 @@ def compare_command(
     set_: Annotated[list[str] | None, typer.Option(
         "--set", "-s", metavar="KEY=VALUE",
         help="Override a field of every scenario (TOML literal); repeatable.")] = None,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path(
-        "comparison"),
+    out: Annotated[Path | None, typer.Option(
+        "--out", "-o", help="Output directory [default: runs/compare-<PRESET or controllers>, "
+                            "plus -<digest> of the --scenario and --set arguments when there "
+                            "are any].")] = None,
     jobs: Annotated[int | None, typer.Option(
         help="Worker processes (default: one per CPU).")] = None,
     figures: Annotated[bool, typer.Option(help="Write the overlay figures.")] = True,
     lost_tol: Annotated[float, typer.Option(
         help="Metres. A finished run lost track if its final or RMS position error exceeds "
              "min(LOST_TOL, max(its initial error, 0.1 m)).")] = 1.0,
+    quiet: QuietOpt = False,
 ) -> None:
     """Compare controllers on identical scenarios and seeds; write tables, figures, verdict."""
     from ddmr.studies import compare as cmp
@@ -66,13 +72,16 @@ def compare_command(
     names = (controllers.split(",") if controllers is not None else cmp.thesis_controllers())
     configs = cmp.resolve_controllers(names)
     scenarios = scenario if scenario else cmp.thesis_scenarios()
+    if out is None:
+        out = naming.compare_dir(preset or "_".join(names), scenario or (), set_ or ())
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
     featured = [n for n in ("thesis", "thesis-literal", "fierro-lewis", "gftsm-any")
                 if n in configs] if len(configs) > cmp.MAX_FIGURE_LINES else None
-    comp = cmp.run_comparison(configs, scenarios, overrides=set_ or (), jobs=jobs,
-                              figure_dir=out / "figures" if figures else None,
-                              featured=featured, lost_tol=lost_tol)
+    with display(quiet) as progress:
+        comp = cmp.run_comparison(configs, scenarios, overrides=set_ or (), jobs=jobs,
+                                  figure_dir=out / "figures" if figures else None,
+                                  featured=featured, lost_tol=lost_tol, progress=progress)
     argv = ([preset] if preset else []) + (["--controllers", controllers] if controllers else [])
     argv += [a for s in scenario or () for a in ("--scenario", s)]
     argv += [a for s in set_ or () for a in ("--set", s)] + ["--out", str(out)]

@@ -1,4 +1,4 @@
-"""`ddmr reproduce TARGET [--out DIR]`: rerun a publication's experiments and report on them.
+"""`ddmr reproduce TARGET [--out DIR] [--quiet]`: rerun a publication's experiments, report.
 
 The only target is ``thesis`` (chapter 5 of the thesis the package follows). A user mistake
 (unknown target, an output path that cannot be written) prints one line and exits 2; Ctrl-C
@@ -12,11 +12,13 @@ from pathlib import Path
 
 import typer
 
+from ddmr.commands import naming
 from ddmr.commands.interrupt import exit_on_interrupt
+from ddmr.commands.progress import QUIET_HELP, display
 from ddmr.errors import EXIT_USAGE, UserError
 
 TARGETS = {"thesis": "thesis chapter 5: Figs 5.2-5.7, 5.9-5.22 and the claims made about them"}
-DEFAULT_OUT = {"thesis": Path("runs/reproduce-thesis")}
+DEFAULT_OUT = {"thesis": naming.OUTPUT_ROOT / "reproduce-thesis"}
 
 
 def _check_out(out: Path) -> None:
@@ -28,7 +30,8 @@ def _check_out(out: Path) -> None:
 def reproduce_cmd(
         target: str = typer.Argument(..., help="What to reproduce: " + ", ".join(TARGETS)),
         out: Path | None = typer.Option(None, "--out", help="Output directory "
-                                        "(default: runs/reproduce-<target>)")) -> None:
+                                        "(default: runs/reproduce-<target>)"),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP)) -> None:
     """Rerun every experiment of a target, write one PNG per figure, claims.json and a
     self-contained report.html."""
     try:
@@ -41,7 +44,8 @@ def reproduce_cmd(
         start = time.perf_counter()
         command = f"ddmr reproduce {target} --out {out_dir}"
         try:
-            rep = reproduce_thesis(out_dir, command=command)
+            with display(quiet) as progress:
+                rep = reproduce_thesis(out_dir, command=command, progress=progress)
         except OSError as exc:
             raise UserError(f"--out {out_dir}: cannot write: {exc.strerror or exc}") from None
         elapsed = time.perf_counter() - start

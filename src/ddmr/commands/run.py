@@ -19,11 +19,12 @@ from typing import Annotated
 
 import typer
 
+from ddmr.commands import naming
+from ddmr.commands.progress import QuietOpt, display
 from ddmr.errors import EXIT_DIVERGED, UserError, exit_on_user_error
-from ddmr.paths import safe_name
 
 __all__ = ["register", "run_command", "show_command", "scenarios_command", "output_dir_for",
-           "write_run", "compile_notice"]
+           "write_run", "compile_phase", "described"]
 
 DEFAULT_SCENARIO = "thesis-circle"
 
@@ -34,16 +35,33 @@ SetOpt = Annotated[list[str] | None, typer.Option(
     help="Override a field, e.g. --set robot.r=0.06 (value is a TOML literal). Repeatable.")]
 
 
-def output_dir_for(name: str) -> Path:
-    """Default output directory ``runs/<name>``, with the name made safe as a file name."""
-    return Path("runs") / safe_name(name)
+def output_dir_for(scenario, overrides=()) -> Path:
+    """Default output directory of a run of ``scenario`` (a ``Scenario``) given ``--set``
+    ``overrides``: ``runs/<name>``, or ``runs/<name>-<digest>`` (``ddmr.commands.naming``)."""
+    from ddmr.config import scenario_to_dict
+
+    return naming.run_dir(scenario.name, overrides, scenario_to_dict(scenario))
 
 
-def compile_notice(what: str, seconds: float | None) -> None:
-    """One line on stderr before a first run compiles (``seconds`` None: nothing to say)."""
-    if seconds is not None:
-        typer.echo(f"compiling the simulation loop for {what} (first use on this machine, "
-                   f"about {seconds:.0f} s; later runs start at once)", err=True)
+def compile_phase(what: str, seconds: float | None) -> str | None:
+    """The progress phase of a first run's compile (``seconds`` None: nothing to compile)."""
+    if seconds is None:
+        return None
+    return (f"compiling the simulation loop for {what} (first use on this machine, about "
+            f"{seconds:.0f} s; later runs start at once)")
+
+
+def described(scenario, overrides=()):
+    """``scenario`` with ``(changed with --set KEY=VALUE ...)`` appended to its description for the
+    ``overrides`` that change what is simulated (none given, or a ``description`` among them:
+    ``scenario`` as it is)."""
+    items = [" ".join(o.split()) for o in overrides
+             if o.partition("=")[0].strip() not in naming.UNNAMED_KEYS]
+    if not items or any(o.partition("=")[0].strip() == "description" for o in overrides):
+        return scenario
+    changes = " ".join(f"--set {item}" for item in items)
+    text = f"{scenario.description} (changed with {changes})".strip()
+    return scenario.model_copy(update={"description": text})
 
 
 def _prepare_dir(out: Path) -> Path:
@@ -104,7 +122,8 @@ def _final_error(metrics: dict) -> str:
 def run_command(
     scenario: ScenarioArg = DEFAULT_SCENARIO,
     out: Annotated[Path | None, typer.Option(
-        "--out", "-o", help="Output directory [default: runs/<scenario name>].")] = None,
+        "--out", "-o", help="Output directory [default: runs/<scenario name>, plus -<digest> "
+                            "of the --set fields when there are any].")] = None,
     set_: SetOpt = None,
     figures: Annotated[bool, typer.Option(help="Write the PNG figures.")] = True,
     animate: Annotated[bool, typer.Option(help="Also write robot.gif.")] = False,
@@ -114,6 +133,7 @@ def run_command(
     metrics_only: Annotated[bool, typer.Option(
         "--metrics-only", help="Keep no traces: final state and metrics only (no figures).")
     ] = False,
+    quiet: QuietOpt = False,
 ) -> None:
     """Simulate SCENARIO and write traces (result.h5), summary.json and figures."""
     from ddmr.config import load_scenario
@@ -121,10 +141,13 @@ def run_command(
     from ddmr.sim.simulate import simulate_inputs
 
     resolved = load_scenario(scenario, set_ or ())
-    out_dir = _prepare_dir(out if out is not None else output_dir_for(resolved.name))
+    out_dir = _prepare_dir(out if out is not None else output_dir_for(resolved, set_ or ()))
     inputs = build_inputs(resolved)
-    compile_notice(inputs.controller_name, inputs.compile_estimate())
-    result = simulate_inputs(inputs, resolved, record=None if metrics_only else every)
+    phase = compile_phase(inputs.controller_name, inputs.compile_estimate())
+    with display(quiet) as progress:
+        if phase is not None:
+            progress(phase)
+        result = simulate_inputs(inputs, resolved, record=None if metrics_only else every)
     written, metrics = write_run(result, out_dir, figures=figures and not metrics_only,
                                  animate=animate and not metrics_only)
     n = result.samples
@@ -143,10 +166,12 @@ def show_command(
     scenario: ScenarioArg = DEFAULT_SCENARIO,
     set_: SetOpt = None,
 ) -> None:
-    """Print SCENARIO fully resolved as TOML (which `ddmr run -` accepts)."""
+    """Print SCENARIO fully resolved as TOML (which `ddmr run -` accepts); with --set, its
+    description ends with "(changed with --set KEY=VALUE ...)"."""
     from ddmr.config import load_scenario, scenario_to_toml
 
-    typer.echo(scenario_to_toml(load_scenario(scenario, set_ or ())), nl=False)
+    resolved = described(load_scenario(scenario, set_ or ()), set_ or ())
+    typer.echo(scenario_to_toml(resolved), nl=False)
 
 
 def scenarios_command() -> None:

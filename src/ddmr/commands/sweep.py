@@ -1,10 +1,12 @@
 """`ddmr sweep`: Monte-Carlo and grid sweeps of one scenario, resumable, local or on Dask.
 
-    ddmr sweep thesis-disturbed --runs 1000 --seed 1 --vary initial.x=-0.5:0.5 --out sweeps/a
+    ddmr sweep thesis-disturbed --runs 1000 --seed 1 --vary initial.x=-0.5:0.5 [--out DIR]
     ddmr sweep thesis-circle --grid robot.m_c=5,6,7 --runs 100 --seed 0 --out sweeps/b
     ddmr sweep thesis-circle --runs 10000 --seed 0 --scheduler tcp://host:8786 --out sweeps/c
 
-Ctrl-C stops the workers and prints how many runs are on disk (exit status 130).
+DIR defaults to ``runs/sweep-<scenario>-<digest>`` of the sweep's parameters (``naming``), so
+the same command resumes in the same directory. Ctrl-C stops the workers and prints how many
+runs are on disk (exit status 130).
 Writes DIR/sweep.json (the parameters), DIR/chunks/chunk-NNNNN.parquet (as chunks finish),
 DIR/runs.parquet (one row per run, sorted by run id), DIR/summary.md and figures. Started again
 with the same command it computes only the missing chunks. See docs/sweeps.md.
@@ -17,7 +19,9 @@ from typing import Annotated
 
 import typer
 
+from ddmr.commands import naming
 from ddmr.commands.interrupt import exit_on_interrupt
+from ddmr.commands.progress import QuietOpt, display
 from ddmr.errors import UserError, exit_on_user_error
 
 __all__ = ["register", "sweep_command"]
@@ -34,7 +38,8 @@ def sweep_command(
     scenario: Annotated[str, typer.Argument(
         metavar="SCENARIO", help="Built-in name (see `ddmr scenarios`) or a TOML file.")],
     out: Annotated[Path | None, typer.Option(
-        "--out", "-o", help="Output directory (required); reused to resume.")] = None,
+        "--out", "-o", help="Output directory, reused to resume [default: "
+                            "runs/sweep-<scenario>-<digest of the sweep's parameters>].")] = None,
     runs: Annotated[int | None, typer.Option(
         "--runs", "-n", help="Runs (per grid point when --grid is given).")] = None,
     seed: Annotated[int, typer.Option(
@@ -61,21 +66,24 @@ def sweep_command(
                        "lanes, for every controller; small groups take the exact loop) or "
                        "exact; both are bit-equal to `ddmr run` (docs/sweeps.md).")
     ] = "fast",
-    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    progress: Annotated[bool, typer.Option(
+        help="Show progress on a terminal (--no-progress: the same as --quiet).")] = True,
+    quiet: QuietOpt = False,
 ) -> None:
     """Simulate many variations of SCENARIO; one Parquet row of metrics per run."""
     from ddmr.config import load_scenario
-    from ddmr.studies.sweep import SweepError, plan_from_options, run_sweep
+    from ddmr.studies.sweep import SweepError, plan_from_options, record, run_sweep
 
-    if out is None:
-        raise UserError("give --out DIR (the sweep's directory; the same DIR resumes it)")
     if runs is None and not grid:
         raise UserError("give --runs N (and/or --grid key=v1,v2,…)")
     resolved = load_scenario(scenario, set_ or ())
     try:
         plan = plan_from_options(resolved, runs=runs, seed=seed, vary=vary or (),
                                  grid=grid or (), chunk_size=chunk_size, mode=mode)
-        outcome = run_sweep(plan, out, workers=workers, scheduler=scheduler, progress=progress)
+        if out is None:
+            out = naming.sweep_dir(resolved.name, record(plan))
+        with display(quiet or not progress) as shown:
+            outcome = run_sweep(plan, out, workers=workers, scheduler=scheduler, progress=shown)
     except SweepError as exc:
         raise UserError(exc.worded(_OPTIONS)) from None
     reused = f", {len(outcome.reused)} chunk(s) already on disk" if outcome.reused else ""

@@ -4,6 +4,7 @@ with this process, and Ctrl-C kills them: ``ddmr.studies.processes``)."""
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import os
 import time
 from collections.abc import Mapping, Sequence
@@ -14,6 +15,7 @@ from ddmr.config.schema import Scenario
 from ddmr.errors import UserError
 from ddmr.paths import safe_name
 from ddmr.studies.processes import worker_pool
+from ddmr.studies.progress import Progress, progress_context
 
 from .figures import MAX_FIGURE_LINES, shown_controllers, write_figures
 from .plan import resolve_controllers, resolve_scenario, unique_names, with_controller
@@ -22,8 +24,9 @@ from .records import DEFAULT_LOST_TOL, Comparison, RunRecord, make_record
 __all__ = ["run_comparison"]
 
 
-def _scenario_task(args: tuple) -> tuple[list[RunRecord], dict[str, str]]:
-    """Run every controller on one scenario (a worker's unit of work)."""
+def _scenario_task(args: tuple, on_run: Any = None) -> tuple[list[RunRecord], dict[str, str]]:
+    """Run every controller on one scenario (a worker's unit of work); ``on_run()`` after each
+    run (in this process only)."""
     from ddmr.sim import simulate
 
     scenario, controllers, lost_tol, fig_dir, featured = args
@@ -33,6 +36,8 @@ def _scenario_task(args: tuple) -> tuple[list[RunRecord], dict[str, str]]:
         result = simulate(with_controller(scenario, config))
         records.append(make_record(scenario.name, name, result, lost_tol))
         results[name] = result
+        if on_run is not None:
+            on_run()
     figures: dict[str, str] = {}
     if fig_dir is not None:
         shown = shown_controllers(records, featured)
@@ -50,24 +55,54 @@ def _warm_up(scenario: Scenario, config: Any) -> None:
     compute_metrics(simulate(with_controller(short, config)))
 
 
-def _run_tasks(tasks: list[tuple], jobs: int | None
+def _compile(scenario: Scenario, controllers: Mapping[str, Any], progress: Progress) -> int:
+    """Compile, here, the loop of each controller run for the first time on this machine (a
+    phase each); returns how many."""
+    from ddmr.sim.inputs import build_inputs
+
+    compiled = 0
+    for name, config in controllers.items():
+        inputs = build_inputs(with_controller(scenario, config))
+        if inputs.compile_estimate() is not None:
+            progress(f"compiling the simulation loop for {name} (first use on this machine)")
+            _warm_up(scenario, config)
+            compiled += 1
+    return compiled
+
+
+def _run_tasks(tasks: list[tuple], jobs: int | None, progress: Progress
                ) -> list[tuple[list[RunRecord], dict[str, str]]]:
-    """Every task's (records, figures), in task order; more than one job forks a pool after
-    warming up on the first task's scenario and controller."""
+    """Every task's (records, figures), in task order. Loops never compiled are compiled here
+    first; more than one job then forks a pool (warmed up on the first controller)."""
     jobs = min(os.cpu_count() or 1, len(tasks)) if jobs is None else max(1, int(jobs))
-    if jobs == 1 or len(tasks) == 1:
-        return [_scenario_task(t) for t in tasks]
     scenario, controllers = tasks[0][:2]
-    _warm_up(scenario, next(iter(controllers.values())))
+    compiled = _compile(scenario, controllers, progress)
+    total, done = len(tasks) * len(controllers), 0
+    phase = f"compare: runs of {len(controllers)} controllers on {len(tasks)} scenarios"
+
+    def advance(n: int = 1) -> None:
+        nonlocal done
+        done += n
+        progress(phase, done, total)
+
+    progress(phase, 0, total)
+    if jobs == 1 or len(tasks) == 1:
+        return [_scenario_task(t, advance) for t in tasks]
+    if not compiled:
+        _warm_up(scenario, next(iter(controllers.values())))
     with worker_pool(jobs) as pool:
-        return list(pool.map(_scenario_task, tasks))
+        futures = [pool.submit(_scenario_task, t) for t in tasks]
+        for fut in cf.as_completed(futures):
+            advance(len(controllers))
+        return [fut.result() for fut in futures]
 
 
 def run_comparison(controllers: Sequence[str] | Mapping[str, Any],
                    scenarios: Sequence[Scenario | str], *, lost_tol: float = DEFAULT_LOST_TOL,
                    figure_dir: str | os.PathLike | None = None,
                    featured: Sequence[str] | None = None, jobs: int | None = None,
-                   overrides: Sequence[str] = ()) -> Comparison:
+                   overrides: Sequence[str] = (), progress: bool | Progress = False
+                   ) -> Comparison:
     """Run every controller on every scenario.
 
     ``controllers``: names (resolved by the registry) or name -> ``CascadeController``.
@@ -75,6 +110,8 @@ def run_comparison(controllers: Sequence[str] | Mapping[str, Any],
     ``overrides``). ``figure_dir``: write overlay figures under ``figure_dir/<scenario>/``
     (None: no figures). ``featured``: controllers always shown in figures (default: the first
     eight). ``jobs``: worker processes (default: min(CPUs, scenarios); 1 runs in-process).
+    ``progress``: a ``ddmr.studies.progress.Progress`` callback, or True for a display on
+    stderr (when it is a terminal).
     """
     start = time.perf_counter()
     configs = (dict(controllers) if isinstance(controllers, Mapping)
@@ -89,7 +126,8 @@ def run_comparison(controllers: Sequence[str] | Mapping[str, Any],
               None if figure_dir is None
               else str(Path(figure_dir) / safe_name(sc.name, "scenario", keep="._+-")),
               featured) for sc in scs]
-    done = _run_tasks(tasks, jobs)
+    with progress_context(progress) as report:
+        done = _run_tasks(tasks, jobs, report)
     runs = tuple(r for records, _ in done for r in records)
     figures = {sc.name: figs for sc, (_, figs) in zip(scs, done) if figs}
     return Comparison(controllers=tuple(configs), controller_configs=configs,

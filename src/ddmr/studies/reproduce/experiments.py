@@ -116,16 +116,36 @@ def _measure(runs: Runs, key: str, result: SimResult) -> None:
     runs.metrics[key] = compute_metrics(result, pos_tol=POS_BAND_M, head_tol=HEAD_BAND_RAD)
 
 
-def run_experiments(keys: tuple[str, ...] | None = None) -> Runs:
+def run_experiments(keys: tuple[str, ...] | None = None, progress: Any = None) -> Runs:
     """Simulate the runs of ``RUNS`` (all by default, then also the baselines of
-    ``BASELINE_INNER`` on ``BASELINE_SCENARIOS``) and measure each."""
+    ``BASELINE_INNER`` on ``BASELINE_SCENARIOS``) and measure each; ``progress(phase, done,
+    total)`` after each run (``ddmr.studies.progress``)."""
     runs = Runs({}, {})
-    for key in keys or tuple(RUNS):
+    keys_run = keys or tuple(RUNS)
+    total = len(keys_run) + (len(BASELINE_SCENARIOS) * len(BASELINE_INNER) if keys is None else 0)
+    report = _counter("simulating the experiments", total, progress)
+    for key in keys_run:
         name, overrides, _ = RUNS[key]
         _measure(runs, key, simulate(load_scenario(name, overrides)))
+        report()
     if keys is None:
-        run_baselines(runs)
+        run_baselines(runs, report)
     return runs
+
+
+def _counter(phase: str, total: int, progress: Any):
+    """A function that reports one more of ``total`` items done to ``progress`` (if any)."""
+    done = 0
+
+    def advance() -> None:
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(phase, done, total)
+
+    if progress is not None:
+        progress(phase, 0, total)
+    return advance
 
 
 def baseline_key(scenario_key: str, inner: str) -> str:
@@ -150,10 +170,13 @@ def with_baseline_controller(scenario: Scenario, name: str) -> Scenario:
         "controller": controller.model_dump(mode="python", exclude_none=True)})
 
 
-def run_baselines(runs: Runs) -> None:
-    """Add the ``BASELINE_INNER`` laws on the ``BASELINE_SCENARIOS`` runs' scenarios to ``runs``."""
+def run_baselines(runs: Runs, on_run: Any = None) -> None:
+    """Add the ``BASELINE_INNER`` laws on the ``BASELINE_SCENARIOS`` runs' scenarios to ``runs``
+    (``on_run()`` after each)."""
     for key in BASELINE_SCENARIOS:
         base = runs[key].scenario
         for inner in BASELINE_INNER:
             scenario = with_baseline_controller(base, f"thesis-gftsm+{inner}")
             _measure(runs, baseline_key(key, inner), simulate(scenario))
+            if on_run is not None:
+                on_run()

@@ -15,6 +15,7 @@ from ddmr._version import __version__
 from ddmr.analysis.report import (Claim, FigureEntry, Provenance, claims_to_json,
                                   render_report)
 from ddmr.sim.files import atomic_path, git_commit, jsonable
+from ddmr.studies.progress import Progress, progress_context
 from ddmr.studies.reproduce.claims import evaluate_claims
 from ddmr.studies.reproduce.experiments import NOTES, Runs, run_experiments
 from ddmr.studies.reproduce.figures import DPI, render_figures
@@ -71,15 +72,22 @@ def _write_files(out: Path, figures: list[FigureEntry], comparisons: list[Figure
 
 
 def reproduce_thesis(out_dir: str | Path, *, dpi: int = DPI,
-                     command: str = "ddmr.studies.reproduce.reproduce_thesis") -> Reproduction:
+                     command: str = "ddmr.studies.reproduce.reproduce_thesis",
+                     progress: bool | Progress = False) -> Reproduction:
     """Run chapter 5, write its figures, ``claims.json`` and ``report.html`` into ``out_dir``
-    (created if missing; each file replaced atomically)."""
+    (created if missing; each file replaced atomically). ``progress``: a
+    ``ddmr.studies.progress.Progress`` callback, or True for a display on stderr (when it is
+    a terminal)."""
     start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = run_experiments()
-    claims = evaluate_claims(runs)
-    figures, comparisons = render_figures(runs, dpi=dpi)
-    prov = _provenance(command, start)
-    files = _write_files(out, figures, comparisons, claims, prov)
+    with progress_context(progress) as report:
+        runs = run_experiments(progress=report)
+        report("checking the claims")
+        claims = evaluate_claims(runs)
+        report("rendering the figures")
+        figures, comparisons = render_figures(runs, dpi=dpi)
+        report("writing the report")
+        prov = _provenance(command, start)
+        files = _write_files(out, figures, comparisons, claims, prov)
     return Reproduction(out, runs, claims, figures, comparisons, prov, files)

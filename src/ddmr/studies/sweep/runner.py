@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ddmr.studies.processes import worker_pool
+from ddmr.studies.progress import Progress, progress_context
 from ddmr.studies.sweep import store
 from ddmr.studies.sweep.cluster import dask_client
 from ddmr.studies.sweep.errors import SweepError, SweepInterrupted
@@ -106,13 +107,27 @@ def _iter_local(plan: SweepPlan, todo: Sequence[int], workers: int) -> Iterator[
         for c in todo:
             yield c, compute_chunk(plan, c, workers=workers)
         return
-    _load_loop(plan)
-    # workers fork with the loop loaded; they die with this process (ddmr.studies.processes)
+    # workers fork with the loop loaded (_compile_phase); they die with this process
+    # (ddmr.studies.processes)
     with worker_pool(workers) as pool:
         pending = {pool.submit(_serial_chunk, plan, c): c for c in todo}
         _after_fork()
         for fut in cf.as_completed(pending):
             yield pending[fut], chunk_table(plan, fut.result())
+
+
+def _compile_phase(plan: SweepPlan, progress: Progress) -> None:
+    """Load the loop the chunks use here, as a phase of its own when it is compiled for the
+    first time on this machine (its lanes in fast mode: a minute or more)."""
+    from ddmr.kernel.assemble import FAST_LANES
+    from ddmr.sim.inputs import build_inputs
+
+    inputs = build_inputs(plan.scenario)
+    lanes = (1, FAST_LANES) if plan.mode == "fast" else (1,)
+    if any(inputs.compile_estimate(n) is not None for n in lanes):
+        progress(f"compiling the simulation loop for {inputs.controller_name} (first use on "
+                 f"this machine)")
+    _load_loop(plan)
 
 
 def _iter_dask(plan: SweepPlan, todo: Sequence[int], scheduler: Any,
@@ -168,7 +183,7 @@ class SweepOutcome:
 
 
 def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | None = None,
-              scheduler: Any = None, progress: bool = True, figures: bool = True,
+              scheduler: Any = None, progress: bool | Progress = True, figures: bool = True,
               on_chunk: Callable[[int], None] | None = None) -> SweepOutcome:
     """Run (or finish) ``plan`` into directory ``out``; returns a ``SweepOutcome``.
 
@@ -177,6 +192,8 @@ def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | 
     ``"local"`` (a cluster of ``workers`` processes on this machine, listening on 127.0.0.1
     only: ``ddmr.studies.sweep.cluster``); chunks then run on the cluster and are written here
     as they arrive. ``on_chunk`` is called with each chunk index after its file is written.
+    ``progress``: a ``ddmr.studies.progress.Progress`` callback (a compile phase, then runs
+    done of all), True for a display on stderr (when it is a terminal), False for none.
     ``SweepError`` (a ``ScenarioError``) on a parameter it cannot use or a directory that holds
     another sweep; ``SweepInterrupted`` (a ``KeyboardInterrupt``) on Ctrl-C, once the workers
     are gone, with the number of runs on disk.
@@ -194,13 +211,17 @@ def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | 
                            reused=sorted(done))
     todo = [c for c in range(plan.n_chunks) if c not in done]
     try:
-        source = (_iter_dask(plan, todo, scheduler, n_workers) if scheduler is not None and todo
-                  else _iter_local(plan, todo, n_workers))
-        tables = _write_chunks(plan, outcome, source, progress, on_chunk)
-        table = store.merge(out, plan, tables)
-        outcome.diverged = int(sum(table.column("diverged").to_pylist()))
-        outcome.files = [out / "runs.parquet", out / "sweep.json"]
-        outcome.files += write_summary(out, plan, table, figures=figures)
+        with progress_context(progress) as report:
+            if scheduler is None and todo:
+                _compile_phase(plan, report)
+            source = (_iter_dask(plan, todo, scheduler, n_workers)
+                      if scheduler is not None and todo else _iter_local(plan, todo, n_workers))
+            tables = _write_chunks(plan, outcome, source, report, on_chunk)
+            report(f"sweep {plan.scenario.name}: writing runs.parquet and the summary")
+            table = store.merge(out, plan, tables)
+            outcome.diverged = int(sum(table.column("diverged").to_pylist()))
+            outcome.files = [out / "runs.parquet", out / "sweep.json"]
+            outcome.files += write_summary(out, plan, table, figures=figures)
     except KeyboardInterrupt:
         on_disk = store.finished_chunks(out, plan.n_chunks)
         raise SweepInterrupted(sum(len(plan.chunk_runs(c)) for c in on_disk),
@@ -209,22 +230,21 @@ def run_sweep(plan: SweepPlan, out: str | os.PathLike | None, *, workers: int | 
 
 
 def _write_chunks(plan: SweepPlan, outcome: SweepOutcome, source: Iterator[tuple[int, Any]],
-                  progress: bool, on_chunk: Callable[[int], None] | None) -> dict[int, Any]:
+                  progress: Progress, on_chunk: Callable[[int], None] | None) -> dict[int, Any]:
     """Write each chunk ``source`` yields; returns their tables (kept for the merge)."""
-    from tqdm import tqdm
-
     tables: dict[int, Any] = {}
     runs_done = sum(len(plan.chunk_runs(c)) for c in outcome.reused)
-    bar = tqdm(total=plan.n_runs, initial=runs_done, unit="run", disable=not progress,
-               desc=f"sweep {plan.scenario.name}", dynamic_ncols=True)
+    phase = f"sweep {plan.scenario.name}: runs"
+    progress(phase, runs_done, plan.n_runs)
     # closing: an exception here (Ctrl-C while a chunk is written) stops the workers now,
     # not when the traceback that holds the generator is freed
-    with bar, contextlib.closing(source) as chunks:
+    with contextlib.closing(source) as chunks:
         for chunk, table in chunks:
             store.write_chunk(outcome.out, chunk, table)
             tables[chunk] = table
             outcome.computed.append(chunk)
-            bar.update(table.num_rows)
+            runs_done += table.num_rows
+            progress(phase, runs_done, plan.n_runs)
             if on_chunk is not None:
                 on_chunk(chunk)
     return tables
