@@ -43,8 +43,7 @@ def _plain(text: str) -> str:
 
 def test_display_draws_phases_with_counts_and_elapsed_time():
     out = io.StringIO()
-    with progress.ProgressDisplay(enabled=True, file=out) as shown:
-        shown._bar.console.width = 100
+    with progress.ProgressDisplay(enabled=True, file=out, width=100) as shown:
         shown("compiling [i] x")  # no count; brackets are not markup
         for done in range(4):
             shown("sweep demo: runs", done, 3)
@@ -59,6 +58,9 @@ def test_display_draws_phases_with_counts_and_elapsed_time():
 
 def test_disabled_display_and_silent_draw_nothing():
     out = io.StringIO()
+    with progress.ProgressDisplay(enabled=True, file=out):
+        pass  # no phase: not even a cursor move
+    assert out.getvalue() == ""
     with progress.ProgressDisplay(enabled=False, file=out) as shown:
         shown("sweep demo: runs", 1, 3)
     assert out.getvalue() == ""

@@ -260,9 +260,12 @@ def test_cli_user_errors_are_one_line(tmp_path, extra, message):
     assert "Traceback" not in res.stderr
 
 
-def test_cli_missing_out_and_changed_command(tmp_path, scenario):
-    res = _cli("sweep", "thesis-circle", "--runs", "2")
-    assert res.returncode == 2 and res.stderr.startswith("error: give --out")
+def test_cli_default_out_and_changed_command(tmp_path, scenario):
+    res = _cli("sweep", "thesis-circle", "--runs", "2", "--set", "sim.t_final=0.05",
+               "--workers", "1", cwd=tmp_path)  # --out defaults to runs/sweep-<name>-<digest>
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    (out,) = (tmp_path / "runs").iterdir()
+    assert json.loads((out / "sweep.json").read_text())["n_runs"] == 2
     res = _cli("sweep", "thesis-circle", "--out", str(tmp_path / "no-runs"))
     assert res.returncode == 2 and res.stderr.startswith("error: give --runs")
     scen_file = tmp_path / "scen.toml"

@@ -35,15 +35,18 @@ def stderr_is_terminal() -> bool:
 class ProgressDisplay:
     """A ``Progress`` that draws each phase as a line on stderr: description, bar, ``done/total``
     and elapsed time. Use it as a context manager; ``enabled`` False (default: whether stderr
-    is a terminal) draws nothing, ``file`` replaces stderr (tests).
+    is a terminal) draws nothing, ``file`` replaces stderr and ``width`` the terminal's width
+    (tests). Nothing is written before the first phase.
 
     The display redraws on each call, and from a thread only while a phase has no count (a
     compile, during which no call comes): no thread runs when a study forks its workers, which
     always happens inside a counted phase, so no lock of this process is copied held."""
 
-    def __init__(self, *, enabled: bool | None = None, file: IO[str] | None = None) -> None:
+    def __init__(self, *, enabled: bool | None = None, file: IO[str] | None = None,
+                 width: int | None = None) -> None:
         self.enabled = stderr_is_terminal() if enabled is None else enabled
         self._file = file
+        self._width = width
         self._bar: Any = None
         self._task: Any = None
         self._phase: str | None = None
@@ -52,23 +55,26 @@ class ProgressDisplay:
         self._ticker: threading.Thread | None = None
 
     def __enter__(self) -> ProgressDisplay:
-        if self.enabled:
-            from rich.console import Console
-            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-            from rich.table import Column
-
-            console = Console(file=self._file, stderr=self._file is None, force_terminal=True)
-            # on a narrow terminal a long description wraps; the count and the time stay whole
-            self._bar = Progress(
-                TextColumn("{task.description}", markup=False,
-                           table_column=Column(ratio=1, overflow="fold")),
-                BarColumn(bar_width=20),
-                TextColumn("{task.fields[count]}", markup=False,
-                           table_column=Column(no_wrap=True)),
-                TimeElapsedColumn(), console=console, auto_refresh=False,
-                redirect_stdout=False, redirect_stderr=False, expand=True)
-            self._bar.start()
         return self
+
+    def _start(self) -> None:
+        """Start drawing (at the first phase)."""
+        from rich.console import Console
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+        from rich.table import Column
+
+        console = Console(file=self._file, stderr=self._file is None, force_terminal=True,
+                          width=self._width)
+        # on a narrow terminal a long description wraps; the count and the time stay whole
+        self._bar = Progress(
+            TextColumn("{task.description}", markup=False,
+                       table_column=Column(ratio=1, overflow="fold")),
+            BarColumn(bar_width=20),
+            TextColumn("{task.fields[count]}", markup=False,
+                       table_column=Column(no_wrap=True)),
+            TimeElapsedColumn(), console=console, auto_refresh=False,
+            redirect_stdout=False, redirect_stderr=False, expand=True)
+        self._bar.start()
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if self._bar is not None:
@@ -77,8 +83,10 @@ class ProgressDisplay:
             self._bar = None
 
     def __call__(self, phase: str, done: int = 0, total: int | None = None) -> None:
-        if self._bar is None:
+        if not self.enabled:
             return
+        if self._bar is None:
+            self._start()
         if phase != self._phase:
             self._end_phase(finished=True)
             self._phase = phase

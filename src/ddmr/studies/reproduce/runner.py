@@ -15,7 +15,6 @@ from ddmr._version import __version__
 from ddmr.analysis.report import (Claim, FigureEntry, Provenance, claims_to_json,
                                   render_report)
 from ddmr.sim.files import atomic_path, git_commit, jsonable
-from ddmr.studies.progress import Progress, progress_context
 from ddmr.studies.reproduce.claims import evaluate_claims
 from ddmr.studies.reproduce.experiments import NOTES, Runs, run_experiments
 from ddmr.studies.reproduce.figures import DPI, render_figures
@@ -73,11 +72,13 @@ def _write_files(out: Path, figures: list[FigureEntry], comparisons: list[Figure
 
 def reproduce_thesis(out_dir: str | Path, *, dpi: int = DPI,
                      command: str = "ddmr.studies.reproduce.reproduce_thesis",
-                     progress: bool | Progress = False) -> Reproduction:
+                     progress=False) -> Reproduction:
     """Run chapter 5, write its figures, ``claims.json`` and ``report.html`` into ``out_dir``
     (created if missing; each file replaced atomically). ``progress``: a
     ``ddmr.studies.progress.Progress`` callback, or True for a display on stderr (when it is
     a terminal)."""
+    from ddmr.studies.progress import progress_context  # not at import: loads no shared module
+
     start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
