@@ -140,16 +140,38 @@ def _overrides(key: str, guard_floor: float) -> tuple[str, ...]:
 
 def run_experiments(keys: tuple[str, ...] | None = None, *,
                     guard_floor: float = DEFAULT_GUARD_FLOOR,
-                    baselines: bool | None = None) -> Runs:
+                    baselines: bool | None = None, progress: Any = None) -> Runs:
     """Simulate the runs of ``RUNS`` (all by default) with ``guard_floor`` [rad] in every
     closed-loop run, then the baselines of ``BASELINE_INNER`` on ``BASELINE_SCENARIOS``
-    (``baselines``; default: when all runs are simulated), and measure each."""
+    (``baselines``; default: when all runs are simulated), and measure each;
+    ``progress(phase, done, total)`` after each run (``ddmr.studies.progress``)."""
     runs = Runs({}, {}, guard_floor=guard_floor)
-    for key in keys or tuple(RUNS):
+    keys_run = keys or tuple(RUNS)
+    with_baselines = keys is None if baselines is None else baselines
+    total = len(keys_run) + (len(BASELINE_SCENARIOS) * len(BASELINE_INNER)
+                             if with_baselines else 0)
+    report = _counter("simulating the experiments", total, progress)
+    for key in keys_run:
         _measure(runs, key, simulate(load_scenario(RUNS[key][0], _overrides(key, guard_floor))))
-    if keys is None if baselines is None else baselines:
-        run_baselines(runs)
+        report()
+    if with_baselines:
+        run_baselines(runs, report)
     return runs
+
+
+def _counter(phase: str, total: int, progress: Any):
+    """A function that reports one more of ``total`` items done to ``progress`` (if any)."""
+    done = 0
+
+    def advance() -> None:
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(phase, done, total)
+
+    if progress is not None:
+        progress(phase, 0, total)
+    return advance
 
 
 def baseline_key(scenario_key: str, inner: str) -> str:
@@ -174,10 +196,13 @@ def with_baseline_controller(scenario: Scenario, name: str) -> Scenario:
         "controller": controller.model_dump(mode="python", exclude_none=True)})
 
 
-def run_baselines(runs: Runs) -> None:
-    """Add the ``BASELINE_INNER`` laws on the ``BASELINE_SCENARIOS`` runs' scenarios to ``runs``."""
+def run_baselines(runs: Runs, on_run: Any = None) -> None:
+    """Add the ``BASELINE_INNER`` laws on the ``BASELINE_SCENARIOS`` runs' scenarios to ``runs``
+    (``on_run()`` after each)."""
     for key in BASELINE_SCENARIOS:
         base = runs[key].scenario
         for inner in BASELINE_INNER:
             scenario = with_baseline_controller(base, f"thesis-gftsm+{inner}")
             _measure(runs, baseline_key(key, inner), simulate(scenario))
+            if on_run is not None:
+                on_run()

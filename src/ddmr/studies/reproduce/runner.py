@@ -73,19 +73,27 @@ def _write_files(out: Path, figures: list[FigureEntry], comparisons: list[Figure
 
 def reproduce_thesis(out_dir: str | Path, *, dpi: int = DPI,
                      command: str = "ddmr.studies.reproduce.reproduce_thesis",
-                     sensitivity: bool = True) -> Reproduction:
+                     sensitivity: bool = True, progress=False) -> Reproduction:
     """Run chapter 5, write its figures, ``claims.json`` and ``report.html`` into ``out_dir``
     (created if missing; each file replaced atomically). ``sensitivity``: also evaluate every
     claim at the other guard floors and position bands (``ddmr.studies.reproduce.sensitivity``;
-    a few seconds more)."""
+    a few seconds more). ``progress``: a ``ddmr.studies.progress.Progress`` callback, or True
+    for a display on stderr (when it is a terminal)."""
+    from ddmr.studies.progress import progress_context  # not at import: loads no shared module
+
     start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = run_experiments()
-    claims = evaluate_claims(runs)
-    if sensitivity:
-        claims = with_sensitivity(runs, claims)
-    figures, comparisons = render_figures(runs, dpi=dpi)
-    prov = _provenance(command, start)
-    files = _write_files(out, figures, comparisons, claims, prov)
+    with progress_context(progress) as report:
+        runs = run_experiments(progress=report)
+        report("checking the claims")
+        claims = evaluate_claims(runs)
+        if sensitivity:
+            report("checking how the verdicts depend on the guard floor and the bands")
+            claims = with_sensitivity(runs, claims)
+        report("rendering the figures")
+        figures, comparisons = render_figures(runs, dpi=dpi)
+        report("writing the report")
+        prov = _provenance(command, start)
+        files = _write_files(out, figures, comparisons, claims, prov)
     return Reproduction(out, runs, claims, figures, comparisons, prov, files)
