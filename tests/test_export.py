@@ -24,6 +24,9 @@ from ddmr.sim.export import FORMATS, export_result, format_for
 from ddmr.sim.export.matlab import matlab_name
 from ddmr.sim.export.rosbag import WHEEL_JOINTS
 
+# the cascade on the clockwise circle: a wheel torque passes the 1e6 N m bound at t ≈ 9.1 s
+DIVERGING = ("thesis-circle", ["reference.omega=-1.0", "sim.t_final=9.5"])
+
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
@@ -78,8 +81,7 @@ def test_results_compare_by_value(run_dir, tmp_path):
     shorter = simulate(load_scenario("thesis-disturbed", ["sim.t_final=0.2"]))
     assert shorter != result
     assert result != "a result" and (result == 1) is False
-    diverged = simulate(load_scenario("open-loop-forward", [
-        "controller.torque_right=1e9", "controller.torque_left=1e9", "sim.t_final=1"]))
+    diverged = simulate(load_scenario(*DIVERGING))
     files.write_result_h5(tmp_path / "d.h5", diverged)
     assert files.read_result_h5(tmp_path / "d.h5")[0] == diverged  # NaN-free but diverged
     with pytest.raises(TypeError):
@@ -245,8 +247,7 @@ def test_mcap_reference_path_of_a_long_run_is_decimated(tmp_path, monkeypatch):
 def test_diverged_run_exports_with_its_status(tmp_path):
     import xarray as xr
 
-    result = simulate(load_scenario("open-loop-forward", [
-        "controller.torque_right=1e9", "controller.torque_left=1e9", "sim.t_final=1"]))
+    result = simulate(load_scenario(*DIVERGING))
     files.write_result_h5(tmp_path / "result.h5", result)
     _export(tmp_path, "netcdf")
     with xr.open_dataset(tmp_path / "result.nc") as ds:
@@ -364,8 +365,7 @@ def test_summary_units_cover_every_number(run_dir):
 
 
 def test_summary_units_of_diverged_run():
-    result = simulate(load_scenario("open-loop-forward", [
-        "controller.torque_right=1e9", "controller.torque_left=1e9", "sim.t_final=1"]))
+    result = simulate(load_scenario(*DIVERGING))
     units = files.summary(result, {})["units"]
     assert units["divergence"] == {"time": "s",
                                    "value": result.signal_units()[result.divergence.signal]}

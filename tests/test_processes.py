@@ -230,8 +230,11 @@ def test_ctrl_c_on_reproduce_is_one_line_and_exits_130(tmp_path):
                             stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
-        while not out.is_dir() and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.02)  # the directory appears once the experiments begin
+        # the staging directory (r.tmp-<pid>-<hex>, ddmr.sim.rundir) appears once the
+        # experiments begin
+        while (not any(tmp_path.glob("r.tmp-*")) and proc.poll() is None
+               and time.monotonic() < deadline):
+            time.sleep(0.02)
         time.sleep(0.5)
         assert proc.poll() is None
         os.killpg(proc.pid, signal.SIGINT)

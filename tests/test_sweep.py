@@ -290,3 +290,23 @@ def test_plan_rejects_bad_numbers(scenario):
     with pytest.raises(UserError, match="^runs: the number of runs is required"):
         plan_from_options(scenario, runs=None, seed=0)
     assert os.cpu_count() >= 1
+
+
+def test_a_sweep_too_large_to_merge_is_refused_before_anything_is_allocated(tmp_path):
+    from ddmr.studies.sweep.errors import SweepError
+    from ddmr.studies.sweep.plan import MAX_RUNS
+
+    sc = load_scenario("thesis-circle")
+    with pytest.raises(SweepError, match=r"1,000,000,000,000 runs is over the limit"):
+        plan_from_options(sc, runs=10**12, seed=1)
+    grid = ("sim.t_final=1,2,3,4",)
+    with pytest.raises(SweepError, match=r"4 grid point\(s\) × 2,500,001 runs"):
+        plan_from_options(sc, runs=MAX_RUNS // 4 + 1, seed=1, grid=grid)
+    assert plan_from_options(sc, runs=MAX_RUNS // 4, seed=1, grid=grid).n_runs == MAX_RUNS
+    with pytest.raises(SweepError, match="must be between 1 and 1,000,000, got 0"):
+        plan_from_options(sc, runs=10, seed=1, chunk_size=0)
+    cli = subprocess.run([sys.executable, "-m", "ddmr", "sweep", "thesis-circle", "--runs",
+                          "1000000000000", "--out", str(tmp_path / "s")],
+                         capture_output=True, text=True, timeout=300)
+    assert cli.returncode == 2 and cli.stderr.startswith("error: --runs: ")
+    assert "Traceback" not in cli.stderr and not (tmp_path / "s").exists()

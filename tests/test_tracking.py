@@ -158,8 +158,12 @@ def test_same_seed_bit_identical_other_seed_different():
 
 def _summary(r):
     tau = np.abs(r.tau).max(axis=1)
-    return dict(final=position_error(r)[-1], heading=heading_error(r)[-1], tau0=tau[0],
-                tau_first_100ms=tau[1:101].max(), tau_after_1s=tau[r.t > 1].max(),
+    if r.divergence is not None:  # stopped early: a torque beyond the kernel's 1e6 N m bound
+        return dict(diverged=r.divergence, tau0=tau[0], tau_first_100ms=tau[1:101].max(initial=0),
+                    final=math.nan, heading=math.nan, tau_after_1s=math.nan,
+                    guards=r.signal("guard_count")[-1], n=2 * len(r.t))
+    return dict(diverged=None, final=position_error(r)[-1], heading=heading_error(r)[-1],
+                tau0=tau[0], tau_first_100ms=tau[1:101].max(), tau_after_1s=tau[r.t > 1].max(),
                 guards=r.signal("guard_count")[-1], n=2 * len(r.t))
 
 
@@ -174,15 +178,23 @@ def test_guard_floor_effect(start):
               f"{s['tau_first_100ms']:.4g} N m, peak t>1 s {s['tau_after_1s']:.3g} N m, final "
               f"error {s['final']:.3e} m / {s['heading']:.2e} rad, guard acts "
               f"{s['guards']:.0f}/{s['n']}")
-    assert out[1e-12]["tau0"] > 5e5 and out[1e-12]["tau_first_100ms"] > 5e4
+    tiny = out[1e-12]
+    if tiny["diverged"] is not None:  # the spike passed the 1e6 N m bound: stopped at once
+        assert tiny["diverged"].signal in ("tau_r", "tau_l") and tiny["diverged"].time < 0.1
+        assert abs(tiny["diverged"].value) > 1e6
+    else:
+        assert tiny["tau0"] > 5e5 and tiny["tau_first_100ms"] > 5e4
     for floor in (1e-6, 1e-4, 1e-3):
+        assert out[floor]["diverged"] is None
         assert out[floor]["tau0"] < 5e3 and out[floor]["tau_first_100ms"] < 1e3
         assert out[floor]["final"] < 1e-4
         assert out[floor]["tau_after_1s"] < 2.0
     # larger floors act more often: in steady sliding |e| mostly sits below 1e-4 rad
-    assert out[1e-12]["guards"] < out[1e-6]["guards"] < out[1e-4]["guards"]
+    assert out[1e-6]["guards"] < out[1e-4]["guards"]
     assert out[1e-4]["guards"] > 0.8 * out[1e-4]["n"]
-    assert out[1e-12]["guards"] == 2  # only the two wheels at t = 0, where e = 0 exactly
+    if tiny["diverged"] is None:
+        assert tiny["guards"] < out[1e-6]["guards"]
+        assert tiny["guards"] == 2  # only the two wheels at t = 0, where e = 0 exactly
 
 
 def test_derivative_filter_effect():

@@ -230,7 +230,7 @@ def override_scenario(scenario: Scenario, overrides: str | Iterable[str] = (),
     data = scenario_to_dict(scenario)
     for key, value in (fields or {}).items():
         if key not in Scenario.model_fields:
-            raise ScenarioError(f"{shown(str(key))}: not a scenario field (one of "
+            raise ScenarioError(f"{_part(str(key))}: not a scenario field (one of "
                                 f"{', '.join(Scenario.model_fields)})")
         data[key] = (value.model_dump(mode="python", exclude_none=True)
                      if hasattr(value, "model_dump") else value)

@@ -29,6 +29,9 @@ __all__ = ["VarySpec", "GridSpec", "SweepPlan", "parse_vary", "parse_grid", "pla
            "validate_plan", "DEFAULT_CHUNK_SIZE"]
 
 DEFAULT_CHUNK_SIZE = 256  # a multiple of the fast mode's lane group (64 runs)
+# the final merge holds the whole table in memory, about 250 bytes per run: 10⁷ runs ≈ 2.5 GB
+MAX_RUNS = 10_000_000
+MAX_CHUNK_SIZE = 1_000_000
 _VALIDATED_CASES = 64  # validate_plan checks about this many input combinations at most
 
 
@@ -113,8 +116,13 @@ class SweepPlan:
             raise SweepError("runs", f"must be at least 1, got {self.runs_per_point}")
         if self.seed < 0:
             raise SweepError("seed", f"must be a non-negative integer, got {self.seed}")
-        if self.chunk_size < 1:
-            raise SweepError("chunk_size", f"must be at least 1, got {self.chunk_size}")
+        if not 1 <= self.chunk_size <= MAX_CHUNK_SIZE:
+            raise SweepError("chunk_size", f"must be between 1 and {MAX_CHUNK_SIZE:,}, got "
+                                           f"{self.chunk_size}")
+        if self.n_runs > MAX_RUNS:
+            raise SweepError("runs", f"{self.n_points:,} grid point(s) × {self.runs_per_point:,} "
+                                     f"runs is over the limit of {MAX_RUNS:,} runs in one sweep "
+                                     f"(its table is merged in memory): split it into sweeps")
         if self.mode not in MODES:
             raise SweepError("mode", f"must be one of {', '.join(MODES)}, got {self.mode!r}")
         keys = [v.key for v in self.vary] + [g.key for g in self.grid]

@@ -42,17 +42,13 @@ _RECORD_PARAMS = {"scenario": "scenario", "runs_per_point": "runs", "seed": "see
 
 @contextlib.contextmanager
 def durable_path(path: Path) -> Iterator[Path]:
-    """``ddmr.sim.files.atomic_path`` whose file, then directory entry, reach the disk
-    (``fsync``) before and after the rename: a crash never leaves a renamed empty file."""
+    """``ddmr.sim.files.atomic_path`` (which flushes the file to disk before the rename) whose
+    directory entry reaches the disk too, after the rename: a crash never leaves a renamed
+    empty file, nor loses a finished one."""
     from ddmr.sim.files import atomic_path
 
     with atomic_path(path) as tmp:
         yield tmp
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
     _fsync_dir(path.parent)
 
 
