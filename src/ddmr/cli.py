@@ -7,7 +7,9 @@ Python warnings as one line each on stderr (``ddmr.commands.progress.show_warnin
 
 from __future__ import annotations
 
+import os
 import re
+import sys
 import warnings
 from typing import Annotated
 
@@ -15,6 +17,7 @@ import typer
 
 from ddmr._version import __version__
 from ddmr.commands import compare, controllers, export, reproduce, run, sweep
+from ddmr.commands.interrupt import EXIT_INTERRUPTED
 from ddmr.commands.progress import show_warning
 
 app = typer.Typer(
@@ -55,6 +58,17 @@ def _options(
 
 
 def main() -> None:
-    """Console-script entry point (also ``python -m ddmr``)."""
+    """Console-script entry point (also ``python -m ddmr``).
+
+    An interrupted command (exit status 130, its one line already printed) ends the process at
+    once: the interpreter's shutdown would otherwise join helper threads (the pool's manager,
+    the progress display), where a late signal prints a traceback of its own."""
     warnings.showwarning = show_warning
-    app()
+    try:
+        app()
+    except SystemExit as exc:
+        if exc.code == EXIT_INTERRUPTED:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(EXIT_INTERRUPTED)
+        raise
