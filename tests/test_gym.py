@@ -136,3 +136,12 @@ def test_import_ddmr_does_not_import_gymnasium():
 def test_bad_num_envs_is_a_user_error():
     with pytest.raises(ddmr.UserError, match="num_envs"):
         dgym.TrackingVectorEnv(0, overrides=SHORT)
+
+
+def test_the_docs_example_runs(capsys):
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "gym.md").read_text(encoding="utf-8")
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    exec(compile(code, "docs/gym.md", "exec"), {})
+    assert capsys.readouterr().out.startswith("return -")

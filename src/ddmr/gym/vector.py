@@ -30,7 +30,8 @@ __all__ = ["TrackingVectorEnv", "TrackingResidualVectorEnv"]
 
 class TrackingVectorEnv(VectorEnv):
     """``num_envs`` robots of ``TrackingEnv`` (same keywords), stepped together; ``parallel``
-    spreads the lane groups over numba's threads."""
+    spreads the lane groups over numba's threads (off by default: one period of a few hundred
+    robots is too short a call to pay for waking the threads; docs/gym.md)."""
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
     residual = False
@@ -38,7 +39,7 @@ class TrackingVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, scenario: str | Path | Scenario = DEFAULT_SCENARIO, *,
                  overrides: str | Iterable[str] = (), torque_bound: float | None = None,
                  weights: RewardWeights | None = None, max_position_error: float = math.inf,
-                 parallel: bool = True, render_mode: str | None = None) -> None:
+                 parallel: bool = False, render_mode: str | None = None) -> None:
         if not isinstance(num_envs, int) or num_envs < 1:
             raise UserError(f"num_envs: expected a positive integer, got {num_envs!r}")
         self.scenario, options = bank_options(scenario, overrides, torque_bound, weights,
