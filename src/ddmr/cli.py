@@ -14,7 +14,7 @@ from typing import Annotated
 import typer
 
 from ddmr._version import __version__
-from ddmr.commands import compare, controllers, export, reproduce, run, sweep
+from ddmr.commands import compare, controllers, export, reproduce, run, sweep, tune
 from ddmr.commands.progress import show_warning
 
 app = typer.Typer(
@@ -22,7 +22,7 @@ app = typer.Typer(
     rich_markup_mode=None,
     help="Motion control of differential-drive mobile robots: simulate, compare, reproduce.")
 
-for _module in (run, controllers, reproduce, compare, sweep, export):
+for _module in (run, controllers, reproduce, compare, sweep, export, tune):
     _module.register(app)
 
 

@@ -1,0 +1,103 @@
+"""The sampler's side of a worker: an in-memory copy of the study that the sampler reads.
+
+Optuna's sampler reads every trial and writes every suggested value separately; against an RDB
+that costs tens of milliseconds per trial, more than the trial's runs. So each worker samples in
+an in-memory study holding the finished trials of the database (copied in as they appear), and
+writes each asked trial to the database in one row set: created *running* with its gains and
+the sampler's attributes, beaten by the heartbeat, then finished with its values. The database
+stays the record (what resumes, what several workers share); the copy is rebuilt from it on
+start.
+"""
+
+from __future__ import annotations
+
+import copy
+from datetime import datetime
+from dataclasses import dataclass
+
+__all__ = ["Mirror", "Asked"]
+
+
+@dataclass
+class Asked:
+    """One trial of a batch: the in-memory trial and its row in the database."""
+
+    mem: object
+    trial_id: int
+    params: dict
+
+
+class Mirror:
+    """An in-memory study with the database study's sampler and directions."""
+
+    def __init__(self, study) -> None:
+        import optuna
+
+        self.db = study
+        self.mem = optuna.create_study(directions=study.directions, sampler=study.sampler)
+        self._seen: set[int] = set()
+
+    def sync(self) -> None:
+        """Copy in the database's finished trials not yet here (in the database's order)."""
+        from optuna.trial import TrialState
+
+        finished = (TrialState.COMPLETE, TrialState.FAIL, TrialState.PRUNED)
+        new = [t for t in self.db.get_trials(deepcopy=False, states=finished)
+               if t._trial_id not in self._seen]
+        for t in new:
+            self._seen.add(t._trial_id)
+        self.mem.add_trials(copy.deepcopy(new))
+
+    def _take_waiting(self) -> list:
+        """Database trials waiting for a retry that this worker now runs."""
+        from optuna.exceptions import UpdateFinishedTrialError
+        from optuna.trial import TrialState
+
+        storage = self.db._storage
+        taken = []
+        for t in self.db.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+            try:
+                if storage.set_trial_state_values(t._trial_id, state=TrialState.RUNNING):
+                    taken.append(t)
+            except UpdateFinishedTrialError:
+                continue
+        return taken
+
+    def ask(self, n: int, dists: dict) -> list[Asked]:
+        """Up to ``n`` trials: retries waiting in the database first, then fresh ones."""
+        from optuna.trial import FrozenTrial, TrialState
+
+        storage = self.db._storage
+        out = []
+        for t in self._take_waiting()[:n]:
+            self.mem.enqueue_trial(t.params)
+            out.append(Asked(self.mem.ask(dists), t._trial_id, dict(t.params)))
+        while len(out) < n:
+            trial = self.mem.ask(dists)
+            frozen = self.mem._storage.get_trial(trial._trial_id)
+            template = FrozenTrial(
+                number=0, state=TrialState.RUNNING, value=None, datetime_start=datetime.now(),
+                datetime_complete=None, params=frozen.params, distributions=frozen.distributions,
+                user_attrs={}, system_attrs=dict(frozen.system_attrs), intermediate_values={},
+                trial_id=0)
+            out.append(Asked(trial, storage.create_new_trial(self.db._study_id, template),
+                             dict(frozen.params)))
+        return out
+
+    def tell(self, asked: Asked, values, *, failed: bool, attrs: dict, constraints: dict) -> None:
+        """Finish ``asked`` here and in the database."""
+        from optuna.trial import TrialState
+
+        storage = self.db._storage
+        for key, value in attrs.items():
+            storage.set_trial_user_attr(asked.trial_id, key, value)
+        for key, value in constraints.items():
+            asked.mem.set_constraint(key, value)
+        for key, value in self.mem._storage.get_trial(asked.mem._trial_id).system_attrs.items():
+            if key.startswith("constraints"):
+                storage.set_trial_system_attr(asked.trial_id, key, value)
+        state = TrialState.FAIL if failed else TrialState.COMPLETE
+        storage.set_trial_state_values(asked.trial_id, state=state,
+                                       values=None if failed else values)
+        self.mem.tell(asked.mem, None if failed else values, state=state)
+        self._seen.add(asked.trial_id)
