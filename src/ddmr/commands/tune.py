@@ -46,6 +46,9 @@ def tune_command(
     bound: Annotated[list[str] | None, typer.Option(
         "--bound", metavar="KEY=LOW:HIGH",
         help="Search range of a gain, e.g. controller.inner.k1=0.5:5. Repeatable.")] = None,
+    search: Annotated[str, typer.Option(
+        "--search", help="Whose declared ranges to search: outer, inner or outer,inner.")
+    ] = "outer,inner",
     storage: Annotated[str | None, typer.Option(
         "--storage", metavar="URL",
         help="Database URL (postgresql://…) [default: sqlite in --out].")] = None,
@@ -71,7 +74,8 @@ def tune_command(
         raise UserError(f"--batch must be at least 1, got {batch}")
     plan = make_plan(controller, [load_scenario(s) for s in scenario], objectives=objective,
                      constraints=constraint or (), robust=robust or (), bounds=bound or (),
-                     samples=samples, seed=seed, aggregate=aggregate)
+                     samples=samples, seed=seed, aggregate=aggregate,
+                     search=[s.strip() for s in search.split(",")])
     out = rundir.claim(out, "tune", force=force)
     url = storage_url(out, storage)
     with display(quiet) as shown:

@@ -12,7 +12,6 @@ start.
 from __future__ import annotations
 
 import copy
-from datetime import datetime
 from dataclasses import dataclass
 
 __all__ = ["Mirror", "Asked"]
@@ -63,25 +62,42 @@ class Mirror:
                 continue
         return taken
 
+    def _claim(self, template) -> int | None:
+        """Write ``template`` as a database trial and make it this worker's running trial.
+
+        Created *waiting*, given a heartbeat, then set running: a worker killed at any point
+        leaves either a waiting trial (which the next worker runs) or a running one with a
+        heartbeat (which goes stale and is retried), never a running trial nobody watches.
+        None when another worker took the waiting trial first."""
+        from optuna.trial import TrialState
+
+        storage = self.db._storage
+        trial_id = storage.create_new_trial(self.db._study_id, template)
+        storage.record_heartbeat(trial_id)
+        return trial_id if storage.set_trial_state_values(trial_id, TrialState.RUNNING) else None
+
     def ask(self, n: int, dists: dict) -> list[Asked]:
         """Up to ``n`` trials: retries waiting in the database first, then fresh ones."""
         from optuna.trial import FrozenTrial, TrialState
 
-        storage = self.db._storage
         out = []
         for t in self._take_waiting()[:n]:
+            self.db._storage.record_heartbeat(t._trial_id)
             self.mem.enqueue_trial(t.params)
             out.append(Asked(self.mem.ask(dists), t._trial_id, dict(t.params)))
         while len(out) < n:
             trial = self.mem.ask(dists)
             frozen = self.mem._storage.get_trial(trial._trial_id)
             template = FrozenTrial(
-                number=0, state=TrialState.RUNNING, value=None, datetime_start=datetime.now(),
+                number=0, state=TrialState.WAITING, value=None, datetime_start=None,
                 datetime_complete=None, params=frozen.params, distributions=frozen.distributions,
                 user_attrs={}, system_attrs=dict(frozen.system_attrs), intermediate_values={},
                 trial_id=0)
-            out.append(Asked(trial, storage.create_new_trial(self.db._study_id, template),
-                             dict(frozen.params)))
+            trial_id = self._claim(template)
+            if trial_id is None:  # another worker runs it: keep the sampler's copy out of it
+                self.mem.tell(trial, state=TrialState.FAIL)
+                continue
+            out.append(Asked(trial, trial_id, dict(frozen.params)))
         return out
 
     def tell(self, asked: Asked, values, *, failed: bool, attrs: dict, constraints: dict) -> None:

@@ -223,8 +223,9 @@ def _with_controller(scenario: Scenario, name: str) -> Scenario:
 def make_plan(controller: str, scenarios: Sequence[Scenario], *, objectives: str,
               constraints: Iterable[str] = (), robust: Iterable[str] = (),
               bounds: Iterable[str] = (), samples: int = 1, seed: int = 0,
-              aggregate: str = "cvar") -> TunePlan:
-    """A ``TunePlan`` from option strings; ``UserError`` naming the option on any mistake."""
+              aggregate: str = "cvar", search: Iterable[str] = ("outer", "inner")) -> TunePlan:
+    """A ``TunePlan`` from option strings; ``UserError`` naming the option on any mistake.
+    ``search``: whose declared ranges are searched ("outer", "inner"; --bound adds gains)."""
     from ddmr.config.variations import scenario_for
 
     if not scenarios:
@@ -240,7 +241,12 @@ def make_plan(controller: str, scenarios: Sequence[Scenario], *, objectives: str
     ctl = runs[0].controller
     laws = {"outer": outer_law(ctl.outer.law), "inner": inner_law(ctl.inner.law)}
     params = {}
+    search = tuple(search)
+    if not search or not set(search) <= {"outer", "inner"}:
+        raise UserError(f"--search {','.join(search)!r}: use outer, inner or outer,inner")
     for kind, law in laws.items():
+        if kind not in search:
+            continue
         values = law_model(law).model_validate(getattr(ctl, kind).model_dump())
         params.update(_law_params(kind, law, gain_values(law, values)))
     for text in bounds:

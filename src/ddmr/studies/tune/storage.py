@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -79,6 +80,20 @@ def _sqlite_fast_commits() -> None:
     _FAST_COMMITS.append(pragmas)
 
 
+def _create(plan: TunePlan, url: str, heartbeat: float, population: int):
+    import optuna
+
+    storage = optuna.storages.RDBStorage(
+        url, heartbeat_interval=max(1, int(round(heartbeat))),
+        grace_period=max(2, int(round(GRACE_FACTOR * heartbeat))),
+        heartbeat_stale_trial_callback=optuna.storages.RetryHeartbeatStaleTrialCallback(
+            max_retry=3),
+        engine_kwargs={"pool_pre_ping": True})
+    return optuna.create_study(
+        study_name=STUDY_NAME, storage=storage, load_if_exists=True,
+        directions=["minimize"] * len(plan.objectives), sampler=sampler_for(plan, population))
+
+
 def open_study(plan: TunePlan, url: str, *, heartbeat: float, population: int):
     """The search's study (created, or loaded to resume); ``UserError`` when the storage holds a
     search with another plan, or cannot be reached."""
@@ -89,19 +104,17 @@ def open_study(plan: TunePlan, url: str, *, heartbeat: float, population: int):
     _quiet_optuna()
     if url.startswith("sqlite"):
         _sqlite_fast_commits()
-    try:
-        storage = optuna.storages.RDBStorage(
-            url, heartbeat_interval=max(1, int(round(heartbeat))),
-            grace_period=max(2, int(round(GRACE_FACTOR * heartbeat))),
-            heartbeat_stale_trial_callback=optuna.storages.RetryHeartbeatStaleTrialCallback(
-                max_retry=3),
-            engine_kwargs={"pool_pre_ping": True})
-        study = optuna.create_study(
-            study_name=STUDY_NAME, storage=storage, load_if_exists=True,
-            directions=["minimize"] * len(plan.objectives),
-            sampler=sampler_for(plan, population))
-    except (sqlalchemy.exc.SQLAlchemyError, ImportError, ValueError) as exc:
-        raise UserError(f"--storage {url}: {str(exc).splitlines()[0]}") from None
+    for attempt in range(5):
+        try:
+            study = _create(plan, url, heartbeat, population)
+            break
+        except sqlalchemy.exc.IntegrityError:
+            # two workers creating the schema at once: the loser finds it on the next try
+            time.sleep(0.5 * (attempt + 1))
+        except (sqlalchemy.exc.SQLAlchemyError, ImportError, ValueError) as exc:
+            raise UserError(f"--storage {url}: {str(exc).splitlines()[0]}") from None
+    else:
+        raise UserError(f"--storage {url}: could not create the study's tables")
     record = json.dumps(plan.record(), sort_keys=True)
     held = study.user_attrs.get("plan")
     if held is None:
