@@ -226,12 +226,14 @@ def postgres():
 
 def test_two_workers_share_a_postgresql_study(tmp_path, postgres):
     scenario = _short_scenario(tmp_path)
-    procs = [subprocess.Popen(_tune_cmd(scenario, tmp_path / f"w{k}", 32, "--storage",
+    procs = [subprocess.Popen(_tune_cmd(scenario, tmp_path / f"w{k}", 96, "--storage",
                                         postgres), env=_env(), stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT) for k in range(2)]
     outputs = [p.communicate(timeout=300)[0].decode() for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outputs
     trials = _trials(postgres)
-    assert 32 <= len(trials) <= 32 + 8  # each worker stops at the budget; one batch may overlap
+    # each worker stops at the budget; each may overshoot by one batch
+    assert 96 <= len(trials) <= 96 + 2 * 8, outputs
     assert {t.state.name for t in trials} <= {"COMPLETE", "FAIL"}
-    assert len({t.user_attrs["worker"] for t in trials}) == 2
+    workers = [t.user_attrs["worker"] for t in trials]
+    assert len(set(workers)) == 2, (sorted(set(workers)), outputs)
