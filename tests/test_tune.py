@@ -159,7 +159,10 @@ def test_resume_after_sigkill_loses_no_finished_trial(tmp_path):
         while time.monotonic() < deadline:
             time.sleep(1.0)
             if (out / "study.db").exists():
-                done = [t for t in _trials(url) if t.state.name == "COMPLETE"]
+                try:
+                    done = [t for t in _trials(url) if t.state.name == "COMPLETE"]
+                except KeyError:  # the database is there, the study not yet
+                    continue
                 if len(done) >= 16:
                     break
     finally:
