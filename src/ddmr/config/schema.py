@@ -23,6 +23,7 @@ from ddmr.config.numbers import (ACCELERATION_LIMIT, FREQUENCY_LIMIT, GAIN_LIMIT
                                  MAX_HELD_SAMPLES, MAX_LIST_ITEMS, MAX_STEPS, MAX_TOTAL_SUBSTEPS,
                                  SEED_END, TIME_LIMIT, TORQUE_LIMIT, Angle, Instant, Position,
                                  StrictModel as _Strict, Torque, WheelSpeed, integer, real)
+from ddmr.config.actuators import Actuators
 from ddmr.config.params import RobotParams
 from ddmr.config.references import (CircleReference, FigureEightReference, LineReference,
                                     WaypointsReference)
@@ -277,6 +278,7 @@ class Scenario(_Strict):
     controller: Controller = OpenLoopController()
     reference: Reference = CircleReference()
     disturbance: Disturbance = Disturbance()
+    actuators: Actuators | None = None  # None: the ideal torque source (docs/actuators.md)
 
     @model_validator(mode="after")
     def _held_samples(self) -> Scenario:

@@ -1,29 +1,17 @@
 """The sampled-data loop: one definition for single runs, batches and fast mode.
 
-Every control period T, at t_k = k T, for each run of a *lane group* of ``LANES`` runs:
+Every control period T, at t_k = k T, for each run of a *lane group* of ``LANES`` runs: the
+reference at t_k; the controller (``controller_step``: a cascade or an open-loop schedule) and,
+with ``ACTUATORS``, the drivers' voltages (``ddmr.kernel.actuators``); the external torque,
+the divergence check, the metrics accumulator and the recording policy; the plant over the
+period in ``substeps`` RK4 steps. Signals live structure-of-arrays in one float64 buffer ``W``
+(``ddmr.kernel.rows``). ``LANES = 1`` is a single run or one run of an exact batch; ``LANES =
+64`` is fast mode, where LLVM vectorises the loops over lanes, bit-equal to exact mode
+(docs/architecture.md).
 
-1. the time-only terms: the reference at t_k (shared by the group), ρ(t) at the RK4 stage times;
-2. the controller (``controller_step``: the cascade of an outer and an inner law, or an
-   open-loop schedule) on the sampled state: applied torques, report channels, new memory;
-3. the external torque sample, the divergence check (``first_bad``), the metrics accumulator
-   (``ddmr.kernel.accumulator``) and the recording policy: every ``decimate``-th sample of the
-   traces (0: none), or metrics only;
-4. the plant (``ddmr.kernel.plant``) over the period under the held torques, in ``substeps``
-   RK4 steps.
-
-A lane group keeps its runs' signals structure-of-arrays in one float64 buffer ``W`` (row j of a
-block at ``W[offset + j * LANES + i]`` for lane i; ``ddmr.kernel.rows``), and each stage is a
-loop over the lanes that calls the scalar code of the laws and the plant on one lane's values.
-With ``LANES = 1`` that is a single run (``simulate``) or one run of an exact batch; with
-``LANES = 64`` it is fast mode, where LLVM vectorises the loops — the libmvec functions of the
-laws included (``ddmr.kernel.mvec``) — so that four runs advance per instruction. Both execute
-the same operations on each run's values in the same order, so fast mode equals exact mode bit
-for bit.
-
-This module is also a template. ``ddmr.kernel.assemble`` writes one copy of it per
-*composition* (which outer and inner law, open loop or not, how many lanes) with the lines
-between the two ``composition`` markers replaced, so that numba compiles, and caches, only what
-a run needs. As it stands it is the thesis cascade with one lane.
+This module is also a template: ``ddmr.kernel.assemble`` writes one copy per *composition*
+(outer and inner law, open loop or not, lanes, actuators) with the lines between the two
+``composition`` markers replaced. As it stands it is the thesis cascade with one lane.
 """
 
 from __future__ import annotations
@@ -40,9 +28,11 @@ from ddmr.kernel.laws.outer.thesis_gftsm import LAW as OUTER
 from ddmr.kernel.laws.inner.gftsmc_qr import LAW as INNER
 OPEN_LOOP = False
 LANES = 1
+ACTUATORS = False
 # --- composition: end
 
 from ddmr.kernel import mvec  # noqa: E402
+from ddmr.kernel.actuators import DRIVE_CHANNELS, N_MOTOR, drive_sample, no_drive  # noqa: E402
 from ddmr.kernel.accumulator import (METRIC_NAMES, N_ACC, metrics_finalize_into,  # noqa: E402
                                      metrics_initial, metrics_step, tracking_error_sample)
 from ddmr.kernel.cascade import (clip_torque, computed_torque, no_rates,  # noqa: E402
@@ -93,7 +83,10 @@ else:
     CHANNELS = (_REFERENCE_CHANNELS + tuple((o.name, o.unit) for o in OUTER.outputs)
                 + _WHEEL_CHANNELS + tuple((o.name, o.unit) for o in INNER.outputs)
                 + _COMMAND_CHANNELS)
+CHANNELS += DRIVE_CHANNELS if ACTUATORS else ()  # V_r, V_l, i_r, i_l after everything else
 N_CH = len(CHANNELS)
+N_CC = N_CH - (len(DRIVE_CHANNELS) if ACTUATORS else 0)  # the controller's channels
+N_MOT, N_DRV = (N_MOTOR, 2) if ACTUATORS else (0, 0)  # motor constants; V or i of both wheels
 _CHANNEL_INDEX = {name: j for j, (name, _) in enumerate(CHANNELS)}
 # channels the metrics read (−1: none): the reference pose, the inner law's sliding pair, guard
 CH_X_D = _CHANNEL_INDEX.get("x_d", -1)
@@ -118,13 +111,15 @@ _OFFSETS, N_ROWS = _layout(
     ("P", N_PARAMS), ("PN", N_PARAMS), ("X0", N_STATE), ("X", N_STATE), ("XN", N_STATE),
     ("OG", N_OG), ("OK", N_OK), ("IG", N_IG), ("IK", N_IK), ("CFG", N_CFG), ("CM", N_CM),
     ("OM", N_OM), ("IM", N_IM), ("ACC", N_ACC), ("TAU", 2), ("EXT", 2), ("CH", N_CH),
-    ("TRIG", 2), ("TRIG_NEXT", 2), ("FLAGS", 3))
+    ("TRIG", 2), ("TRIG_NEXT", 2), ("FLAGS", 3), ("MOT", N_MOT), ("VOLT", N_DRV),
+    ("CUR", N_DRV), ("CUR_NEXT", N_DRV))  # restarting a lane relies on CM-OM-IM, TAU-EXT
 W_P, W_PN, W_X0, W_X, W_XN = (_OFFSETS[k] for k in ("P", "PN", "X0", "X", "XN"))
 W_OG, W_OK, W_IG, W_IK, W_CFG = (_OFFSETS[k] for k in ("OG", "OK", "IG", "IK", "CFG"))
 W_CM, W_OM, W_IM, W_ACC = (_OFFSETS[k] for k in ("CM", "OM", "IM", "ACC"))
 W_TAU, W_EXT, W_CH, W_TRIG, W_TRIG_NEXT = (_OFFSETS[k] for k in
                                           ("TAU", "EXT", "CH", "TRIG", "TRIG_NEXT"))
 W_SUSPECT, W_BIG, W_ALIVE = _OFFSETS["FLAGS"], _OFFSETS["FLAGS"] + L, _OFFSETS["FLAGS"] + 2 * L
+W_MOT, W_VOLT, W_CUR, W_CUR_NEXT = (_OFFSETS[k] for k in ("MOT", "VOLT", "CUR", "CUR_NEXT"))
 N_W = N_ROWS * L
 
 
@@ -194,6 +189,11 @@ def _controller_stage(W, t, T, ref, schedule, n_sched):
             store_rows(W, W_OM + i, om, L)
             store_rows(W, W_IM + i, im, L)
             store_rows(W, W_CH + i, channels, L)
+        if ACTUATORS:  # the driver's voltages for these torques, and the currents
+            drive = drive_sample(load_rows(W, W_MOT + i, N_MOT, L), tau_r, tau_l, X[5], X[6],
+                                 W[W_CUR + i], W[W_CUR + L + i])
+            store_rows(W, W_VOLT + i, drive[:2], L)
+            store_rows(W, W_CH + N_CC * L + i, drive, L)
         W[W_TAU + i] = tau_r
         W[W_TAU + L + i] = tau_l
         W[W_SUSPECT + i] = suspect(X, tau_r, tau_l, channels)
@@ -218,6 +218,41 @@ def _metrics_stage(W, k, t, T, ref, mcfg):
         store_rows(W, W_ACC + i, new if W[W_ALIVE + i] != 0.0 else old, L)
 
 
+if ACTUATORS:
+    @kernel_function
+    def _lane_drive(W, i):
+        """Lane i's motors: constants, held voltages, currents, external torques."""
+        return (load_rows(W, W_MOT + i, N_MOT, L), W[W_VOLT + i], W[W_VOLT + L + i],
+                W[W_CUR + i], W[W_CUR + L + i], W[W_EXT + i], W[W_EXT + L + i])
+else:
+    _lane_drive = no_drive
+
+
+@kernel_function
+def _lane_step(W, i, series, dst, trig_dst, rho, h):
+    """One RK4 step of lane i from its state and trig into the blocks at dst and trig_dst (the
+    currents into CUR_NEXT); ``series``: angle additions by the series only. Returns |d|."""
+    X = load_rows(W, W_X + i, N_STATE, L)
+    c1 = W[W_TRIG + i]
+    s1 = W[W_TRIG + L + i]
+    inc = rk4_increments(load_rows(W, W_P + i, N_PARAMS, L), c1, s1, X[5], X[6],
+                         W[W_TAU + i] + W[W_EXT + i], W[W_TAU + L + i] + W[W_EXT + L + i],
+                         rho[0], rho[1], rho[2], rho[3], rho[4], rho[5], h, series,
+                         _lane_drive(W, i))
+    store_rows(W, dst + i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
+                            X[4] + inc[4], X[5] + inc[5], X[6] + inc[6]), L)
+    if series:
+        c_next, s_next = sincos_shift_series(c1, s1, inc[2])
+    else:
+        c_next, s_next = sincos_shift(c1, s1, inc[2])
+    W[trig_dst + i] = c_next
+    W[trig_dst + L + i] = s_next
+    if ACTUATORS:
+        W[W_CUR_NEXT + i] = inc[8]
+        W[W_CUR_NEXT + L + i] = inc[9]
+    return inc[7]
+
+
 @kernel_function
 def _plant_stage(W, t, h, substeps, matched):
     """Stage 4: RK4 substeps under the held torques (plus the external torque) for every lane.
@@ -228,55 +263,24 @@ def _plant_stage(W, t, h, substeps, matched):
     half = 0.5 * h
     for j in range(substeps):
         tj = t + j * h
-        r0 = matched_term(matched, 0, tj)
-        l0 = matched_term(matched, 1, tj)
-        rh = matched_term(matched, 0, tj + half)
-        lh = matched_term(matched, 1, tj + half)
-        r1 = matched_term(matched, 0, tj + h)
-        l1 = matched_term(matched, 1, tj + h)
+        rho = (matched_term(matched, 0, tj), matched_term(matched, 1, tj),
+               matched_term(matched, 0, tj + half), matched_term(matched, 1, tj + half),
+               matched_term(matched, 0, tj + h), matched_term(matched, 1, tj + h))
         if L == 1:  # one run: no lanes to keep in step, take the library's trig where needed
-            X = load_rows(W, W_X + 0, N_STATE, L)
-            inc = rk4_increments(load_rows(W, W_P + 0, N_PARAMS, L), W[W_TRIG], W[W_TRIG + 1],
-                                 X[5], X[6], W[W_TAU] + W[W_EXT], W[W_TAU + 1] + W[W_EXT + 1],
-                                 r0, l0, rh, lh, r1, l1, h, False)
-            store_rows(W, W_X + 0, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
-                                   X[4] + inc[4], X[5] + inc[5], X[6] + inc[6]), L)
-            c_next, s_next = sincos_shift(W[W_TRIG], W[W_TRIG + 1], inc[2])
-            W[W_TRIG] = c_next
-            W[W_TRIG + 1] = s_next
-            continue
-        for i in range(L):
-            X = load_rows(W, W_X + i, N_STATE, L)
-            c1 = W[W_TRIG + i]
-            s1 = W[W_TRIG + L + i]
-            inc = rk4_increments(load_rows(W, W_P + i, N_PARAMS, L), c1, s1, X[5], X[6],
-                                 W[W_TAU + i] + W[W_EXT + i], W[W_TAU + L + i] + W[W_EXT + L + i],
-                                 r0, l0, rh, lh, r1, l1, h, True)
-            store_rows(W, W_XN + i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
-                                    X[4] + inc[4], X[5] + inc[5], X[6] + inc[6]), L)
-            c_next, s_next = sincos_shift_series(c1, s1, inc[2])
-            W[W_TRIG_NEXT + i] = c_next
-            W[W_TRIG_NEXT + L + i] = s_next
-            W[W_BIG + i] = 1.0 if inc[7] > SERIES_SHIFT_LIMIT else 0.0
-        for i in range(L):
-            if W[W_BIG + i] != 0.0:  # a fast turn: redo this lane's step as exact arithmetic
-                X = load_rows(W, W_X + i, N_STATE, L)
-                c1 = W[W_TRIG + i]
-                s1 = W[W_TRIG + L + i]
-                inc = rk4_increments(load_rows(W, W_P + i, N_PARAMS, L), c1, s1, X[5], X[6],
-                                     W[W_TAU + i] + W[W_EXT + i],
-                                     W[W_TAU + L + i] + W[W_EXT + L + i],
-                                     r0, l0, rh, lh, r1, l1, h, False)
-                store_rows(W, W_XN + i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2],
-                                        X[3] + inc[3], X[4] + inc[4], X[5] + inc[5],
-                                        X[6] + inc[6]), L)
-                c_next, s_next = sincos_shift(c1, s1, inc[2])
-                W[W_TRIG_NEXT + i] = c_next
-                W[W_TRIG_NEXT + L + i] = s_next
-        for i in range(N_STATE * L):
-            W[W_X + i] = W[W_XN + i]
-        for i in range(2 * L):
-            W[W_TRIG + i] = W[W_TRIG_NEXT + i]
+            _lane_step(W, 0, False, W_X, W_TRIG, rho, h)
+        else:
+            for i in range(L):
+                big = _lane_step(W, i, True, W_XN, W_TRIG_NEXT, rho, h)
+                W[W_BIG + i] = 1.0 if big > SERIES_SHIFT_LIMIT else 0.0
+            for i in range(L):
+                if W[W_BIG + i] != 0.0:  # a fast turn: redo this lane's step as exact arithmetic
+                    _lane_step(W, i, False, W_XN, W_TRIG_NEXT, rho, h)
+            for i in range(N_STATE * L):
+                W[W_X + i] = W[W_XN + i]
+            for i in range(2 * L):
+                W[W_TRIG + i] = W[W_TRIG_NEXT + i]
+        for i in range(N_DRV * L):
+            W[W_CUR + i] = W[W_CUR_NEXT + i]
 
 
 @kernel_function
@@ -287,18 +291,14 @@ def _restart_stopped(W):
         if W[W_ALIVE + i] == 0.0:
             for j in range(N_STATE):
                 W[W_X + j * L + i] = W[W_X0 + j * L + i]
-            for j in range(N_CM):
+            for j in range(N_CM + N_OM + N_IM):  # adjacent blocks: CM, OM, IM
                 W[W_CM + j * L + i] = 0.0
-            for j in range(N_OM):
-                W[W_OM + j * L + i] = 0.0
-            for j in range(N_IM):
-                W[W_IM + j * L + i] = 0.0
-            W[W_TAU + i] = 0.0
-            W[W_TAU + L + i] = 0.0
-            W[W_EXT + i] = 0.0
-            W[W_EXT + L + i] = 0.0
+            for j in range(4):  # TAU and EXT
+                W[W_TAU + j * L + i] = 0.0
             W[W_TRIG + i] = 1.0
             W[W_TRIG + L + i] = 0.0
+            for j in range(N_DRV):
+                W[W_CUR + j * L + i] = 0.0
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -408,6 +408,8 @@ def pack_lane(W, i, P, Pn, X0, og, ig, cfg, T):
         context = (0.0, T, cfg[0], cfg[1])
         store_rows(W, W_IK + i, inner_prepare(load_rows(W, W_IG + i, N_IG, L), context), L)
     store_rows(W, W_ACC + i, metrics_initial(), L)
+    for j in range(N_MOT):  # the motor constants follow the cascade's in cfg
+        W[W_MOT + j * L + i] = cfg[N_CFG + j]
     W[W_TRIG + i] = 1.0
     W[W_ALIVE + i] = 1.0
 

@@ -16,7 +16,10 @@ from types import ModuleType
 import numpy as np
 
 from ddmr.config import registry
+from ddmr.config.actuators import motor_vector
 from ddmr.config.laws import kernel_gains
+from ddmr.config.actuators import Actuators
+from ddmr.config.params import RobotParams
 from ddmr.config.schema import CascadeController, OpenLoopController, Scenario
 from ddmr.kernel import assemble
 from ddmr.kernel.laws.declaration import InnerLaw, OuterLaw
@@ -34,7 +37,8 @@ class RunInputs:
     state; outer_gains, inner_gains: the laws' gains in declaration order; cascade: (guard
     floor [rad], torque limit [N m], derivative filter [s]); T [s], substeps, n_steps; the
     reference kind and vector; matched: (A_r, f_r, A_l, f_l) of ρ(t); ext_samples (2, n) [N m]
-    and ext_cfg (hold [s], t_on_r [s], t_on_l [s]); schedule (rows, 3) of an open loop.
+    and ext_cfg (hold [s], t_on_r [s], t_on_l [s]); schedule (rows, 3) of an open loop;
+    actuators: whether the motors and drivers run (their constants then follow ``cascade``).
     """
 
     outer: OuterLaw
@@ -55,16 +59,17 @@ class RunInputs:
     ext_samples: np.ndarray
     ext_cfg: np.ndarray
     schedule: np.ndarray
+    actuators: bool = False
 
     def composition(self, lanes: int = 1) -> ModuleType:
         """The compiled loop of this run's controller with ``lanes`` lanes."""
         return assemble.composition(self.outer, self.inner, open_loop=self.open_loop,
-                                    lanes=lanes)
+                                    lanes=lanes, actuators=self.actuators)
 
     def compile_estimate(self, lanes: int = 1) -> float | None:
         """About how long a first call of this run's loop compiles [s], None when compiled."""
         return assemble.needs_compiling(self.outer, self.inner, open_loop=self.open_loop,
-                                        lanes=lanes)
+                                        lanes=lanes, actuators=self.actuators)
 
     @property
     def controller_name(self) -> str:
@@ -73,7 +78,7 @@ class RunInputs:
 
     @cached_property
     def composition_key(self) -> tuple:
-        return (id(self.outer), id(self.inner), self.open_loop)
+        return (id(self.outer), id(self.inner), self.open_loop, self.actuators)
 
     @cached_property
     def shared_key(self) -> tuple:
@@ -89,6 +94,13 @@ def _schedule(ctrl: OpenLoopController) -> np.ndarray:
     rows = [(0.0, ctrl.torque_right, ctrl.torque_left)]
     rows += [(s.t, s.torque_right, s.torque_left) for s in sorted(ctrl.steps, key=lambda s: s.t)]
     return np.array(rows, dtype=np.float64)
+
+
+def _with_rotor(params: RobotParams, act: Actuators) -> RobotParams:
+    """``params`` with N² J_m [kg m²] added to the wheel's spin inertia I_w."""
+    motor = act.motor
+    return params.model_copy(update={"I_w": params.I_w
+                                     + motor.gear_ratio ** 2 * motor.rotor_inertia})
 
 
 def build_inputs(scenario: Scenario, seed: int | np.random.SeedSequence | None = None
@@ -113,17 +125,23 @@ def build_inputs(scenario: Scenario, seed: int | np.random.SeedSequence | None =
         cascade = np.array([1e-4, math.inf, 0.0, 0.0])
         schedule = _schedule(ctrl)
         open_loop = True
+    robot, model = scenario.robot, scenario.controller_model
+    act = scenario.actuators
+    if act is not None:  # the rotor's inertia, reflected through the gearbox, spins with the wheel
+        sim = scenario.sim
+        cascade = np.concatenate([cascade, motor_vector(act, sim.control_period, sim.substeps)])
+        robot, model = _with_rotor(robot, act), _with_rotor(model, act)
     ref = scenario.reference
     ext = scenario.disturbance.external
     matched = scenario.disturbance.matched
     samples = external_torque_samples(ext.variance, ext.mean, ext.hold_time, scenario.sim.t_final,
                                       scenario.seed if seed is None else seed)
     return RunInputs(
-        outer=outer, inner=inner, open_loop=open_loop, P=scenario.robot.as_array(),
-        Pn=scenario.controller_model.as_array(),
+        outer=outer, inner=inner, open_loop=open_loop, P=robot.as_array(), Pn=model.as_array(),
         X0=np.array(scenario.initial.as_tuple(), dtype=np.float64), outer_gains=og,
         inner_gains=ig, cascade=cascade, T=float(scenario.sim.control_period),
         substeps=int(scenario.sim.substeps), n_steps=int(scenario.sim.n_steps),
         ref_kind=REFERENCE_KINDS[ref.type], refp=np.asarray(ref.as_vector(), dtype=np.float64),
         matched=matched_vector(matched.amplitude, matched.frequency), ext_samples=samples,
-        ext_cfg=np.array([ext.hold_time, ext.t_on_right, ext.t_on_left]), schedule=schedule)
+        ext_cfg=np.array([ext.hold_time, ext.t_on_right, ext.t_on_left]), schedule=schedule,
+        actuators=act is not None)
