@@ -28,7 +28,7 @@ from ddmr.kernel.laws.outer.thesis_gftsm import LAW as OUTER
 from ddmr.kernel.laws.inner.gftsmc_qr import LAW as INNER
 OPEN_LOOP = False
 LANES = 1
-ACTUATORS = False
+ACTUATORS = ANALYTIC = False  # motors and drivers; φ̈_d from the outer law's rates
 # --- composition: end
 
 from ddmr.kernel import mvec  # noqa: E402
@@ -133,7 +133,7 @@ def cascade_step(t, X, cos_theta, sin_theta, ref, Pn, og, ok, ig, ik, cfg, cm, o
     from the outer law's ``rates`` → inner law → torques, clipped to the torque limit. Returns
     (τ_r, τ_l, channels, cascade memory′, outer memory′, inner memory′)."""
     x_d, y_d, theta_d, v_d, omega_d, cos_d, sin_d, v_d_dot, omega_d_dot = ref
-    floor, limit, tau_f, analytic = cfg
+    floor, limit, tau_f, _ = cfg  # cfg[3]: analytic φ̈_d, compiled in as ANALYTIC
     v, omega = body_velocity(Pn[R], Pn[D], X[5], X[6])
     x_e, y_e, theta_e, cos_e, sin_e = posture_error(X[0], X[1], X[2], cos_theta, sin_theta,
                                                     x_d, y_d, theta_d, cos_d, sin_d)
@@ -144,7 +144,7 @@ def cascade_step(t, X, cos_theta, sin_theta, ref, Pn, og, ok, ig, ik, cfg, cm, o
         v_c, omega_c)
     acc_rd = wheels[4]
     acc_ld = wheels[5]
-    if analytic != 0.0:
+    if ANALYTIC:  # a constant of the composition: no per-lane branch in fast mode
         v_c_dot, omega_c_dot = outer_rates(VM, og, ok, outer_x, (v_d_dot, omega_d_dot), om,
                                            (t, T, floor))
         acc_rd, acc_ld = wheel_speeds(Pn[R], Pn[D], v_c_dot, omega_c_dot)

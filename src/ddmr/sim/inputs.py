@@ -61,15 +61,22 @@ class RunInputs:
     schedule: np.ndarray
     actuators: bool = False
 
+    @property
+    def analytic(self) -> bool:
+        """Whether φ̈_d comes from the outer law's rates (``cascade[3]``), a compiled-in choice."""
+        return bool(self.cascade[3] != 0.0)
+
     def composition(self, lanes: int = 1) -> ModuleType:
         """The compiled loop of this run's controller with ``lanes`` lanes."""
         return assemble.composition(self.outer, self.inner, open_loop=self.open_loop,
-                                    lanes=lanes, actuators=self.actuators)
+                                    lanes=lanes, actuators=self.actuators,
+                                    analytic=self.analytic)
 
     def compile_estimate(self, lanes: int = 1) -> float | None:
         """About how long a first call of this run's loop compiles [s], None when compiled."""
         return assemble.needs_compiling(self.outer, self.inner, open_loop=self.open_loop,
-                                        lanes=lanes, actuators=self.actuators)
+                                        lanes=lanes, actuators=self.actuators,
+                                        analytic=self.analytic)
 
     @property
     def controller_name(self) -> str:
@@ -78,7 +85,7 @@ class RunInputs:
 
     @cached_property
     def composition_key(self) -> tuple:
-        return (id(self.outer), id(self.inner), self.open_loop, self.actuators)
+        return (id(self.outer), id(self.inner), self.open_loop, self.actuators, self.analytic)
 
     @cached_property
     def shared_key(self) -> tuple:
