@@ -104,6 +104,41 @@ def test_same_seed_same_trials_and_front_files_reproduce(line, tmp_path):
     assert "held-out" in (tmp_path / "validation.md").read_text()
 
 
+def test_stock_optuna_reads_every_trial_and_the_public_api_writes_the_same(tmp_path,
+                                                                             monkeypatch):
+    """The row writer (one transaction per trial, Optuna's tables written directly) and the
+    public API it replaces leave the same study; stock Optuna loads it with every gain, value,
+    constraint and worker of each COMPLETE trial."""
+    from ddmr.studies.tune import mirror, rows
+    from ddmr.studies.tune.search import distributions
+
+    sc = ddmr.load_scenario("thesis-circle", ["sim.t_final=0.5"])
+    plan = make_plan("thesis", [sc], objectives="final_position_error,energy",
+                     constraints=["peak_tau_after_first<=50"], samples=2, seed=1)
+    assert len(plan.params) == 26
+    seqs = []
+    for k, writer in enumerate((rows.writer_for, lambda storage: None)):
+        monkeypatch.setattr(mirror, "writer_for", writer)
+        url = f"sqlite:///{tmp_path / f'w{k}.db'}"
+        run_search(plan, url, 16, heartbeat=1.0, batch=8)
+        trials = optuna.load_study(study_name="ddmr-tune", storage=url).get_trials()
+        done = [t for t in trials if t.state.name == "COMPLETE"]
+        assert len(trials) == 16 and len(done) >= 8
+        for t in done:
+            assert t.distributions == distributions(plan)
+            assert set(t.params) == {p.key for p in plan.params}
+            assert len(t.values) == 2 and all(np.isfinite(t.values))
+            assert np.isfinite(t.system_attrs["constraints:peak_tau_after_first<=50"])
+            assert t.system_attrs["NSGAIISampler:generation"] == 0
+            assert t.user_attrs["worker"].endswith(f":{os.getpid()}")
+            assert t.datetime_start <= t.datetime_complete
+        seqs.append([(t.number, t.state.name, t.params, t.values, t.system_attrs)
+                     for t in trials])
+    assert seqs[0] == seqs[1]
+    assert rows.writer_for(optuna.storages.RDBStorage(url)) is not None
+    assert rows.writer_for(optuna.storages.InMemoryStorage()) is None
+
+
 @pytest.mark.parametrize("args, named", [
     (["--objective", "bogus"], "--objective 'bogus'"),
     (["--objective", "energy,energy"], "--objective"),

@@ -3,8 +3,9 @@
 Optuna's sampler reads every trial and writes every suggested value separately; against an RDB
 that costs tens of milliseconds per trial, more than the trial's runs. So each worker samples in
 an in-memory study holding the finished trials of the database (copied in as they appear), and
-writes each asked trial to the database in one row set: created *running* with its gains and
-the sampler's attributes, beaten by the heartbeat, then finished with its values. The database
+writes each asked trial to the database in one transaction (``rows``): created *running* with
+its gains, the sampler's attributes and a heartbeat, beaten by the heartbeat, then finished
+with its values and attributes in a second one. The database
 stays the record (what resumes, what several workers share); the copy is rebuilt from it on
 start.
 """
@@ -13,6 +14,8 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
+
+from ddmr.studies.tune.rows import writer_for
 
 __all__ = ["Mirror", "Asked"]
 
@@ -34,6 +37,7 @@ class Mirror:
 
         self.db = study
         self.mem = optuna.create_study(directions=study.directions, sampler=study.sampler)
+        self.rows = writer_for(study._storage)  # None: the public API, row by row
         self._seen: set[int] = set()
 
     def sync(self) -> None:
@@ -65,12 +69,17 @@ class Mirror:
     def _claim(self, template) -> int | None:
         """Write ``template`` as a database trial and make it this worker's running trial.
 
-        Created *waiting*, given a heartbeat, then set running: a worker killed at any point
-        leaves either a waiting trial (which the next worker runs) or a running one with a
-        heartbeat (which goes stale and is retried), never a running trial nobody watches.
+        With the row writer: created running, with its heartbeat, in one transaction.
+        Otherwise created *waiting*, given a heartbeat, then set running: a worker killed at
+        any point leaves either a waiting trial (which the next worker runs) or a running one
+        with a heartbeat (which goes stale and is retried), never a running trial nobody
+        watches.
         None when another worker took the waiting trial first."""
         from optuna.trial import TrialState
 
+        if self.rows is not None:
+            return self.rows.create_running(self.db._study_id, template.params,
+                                            template.distributions, template.system_attrs)
         storage = self.db._storage
         trial_id = storage.create_new_trial(self.db._study_id, template)
         storage.record_heartbeat(trial_id)
@@ -104,16 +113,21 @@ class Mirror:
         """Finish ``asked`` here and in the database."""
         from optuna.trial import TrialState
 
-        storage = self.db._storage
-        for key, value in attrs.items():
-            storage.set_trial_user_attr(asked.trial_id, key, value)
         for key, value in constraints.items():
             asked.mem.set_constraint(key, value)
-        for key, value in self.mem._storage.get_trial(asked.mem._trial_id).system_attrs.items():
-            if key.startswith("constraints"):
-                storage.set_trial_system_attr(asked.trial_id, key, value)
+        system = {key: value for key, value in
+                  self.mem._storage.get_trial(asked.mem._trial_id).system_attrs.items()
+                  if key.startswith("constraints")}
         state = TrialState.FAIL if failed else TrialState.COMPLETE
-        storage.set_trial_state_values(asked.trial_id, state=state,
-                                       values=None if failed else values)
-        self.mem.tell(asked.mem, None if failed else values, state=state)
+        values = None if failed else values
+        if self.rows is not None:
+            self.rows.finish(asked.trial_id, state, values, attrs, system)
+        else:
+            storage = self.db._storage
+            for key, value in {**attrs, **system}.items():
+                setter = (storage.set_trial_system_attr if key in system
+                          else storage.set_trial_user_attr)
+                setter(asked.trial_id, key, value)
+            storage.set_trial_state_values(asked.trial_id, state=state, values=values)
+        self.mem.tell(asked.mem, values, state=state)
         self._seen.add(asked.trial_id)

@@ -127,13 +127,13 @@ def open_study(plan: TunePlan, url: str, *, heartbeat: float, population: int):
 
 
 class Heartbeat:
-    """Records a heartbeat for ``trial_ids`` now and every ``interval`` seconds until closed."""
+    """Records a heartbeat for ``trial_ids`` every ``interval`` seconds until closed (their
+    first one came with them: ``Mirror.ask`` gives each trial it returns a heartbeat)."""
 
     def __init__(self, study, trial_ids: Iterable[int], interval: float) -> None:
         self._storage = study._storage
         self._ids = list(trial_ids)
         self._stop = threading.Event()
-        self._beat()
         self._thread = threading.Thread(target=self._run, args=(interval,), daemon=True)
         self._thread.start()
 
