@@ -57,14 +57,16 @@ def batch_size(plan: TunePlan) -> int:
     return max(8, -(-_LANE_RUNS // plan.samples))
 
 
-def _counted(study) -> tuple[int, int]:
-    """(trials that count towards the budget, trials running in some worker)."""
-    n = running = 0
+def _counted(study) -> tuple[int, int, int]:
+    """(trials that count towards the budget, trials running in some worker, trials waiting
+    for a retry), from one read of the study."""
+    n = running = waiting = 0
     for t in study.get_trials(deepcopy=False):
         state = t.state.name
         running += state == "RUNNING"
+        waiting += state == "WAITING"
         n += state in _COUNTED or (state == "FAIL" and "diverged" in t.user_attrs)
-    return n, running
+    return n, running, waiting
 
 
 def _tell(mirror: Mirror, plan: TunePlan, asked: list[Asked], ev, worker: str) -> None:
@@ -81,20 +83,21 @@ def _tell(mirror: Mirror, plan: TunePlan, asked: list[Asked], ev, worker: str) -
 
 
 def work(plan: TunePlan, url: str, trials: int, *, threads: int | None, heartbeat: float,
-         batch: int | None = None, progress=None) -> SearchStats:
-    """One worker's loop until the study holds ``trials`` trials (module docstring)."""
+         batch: int | None = None, progress=None, study=None) -> SearchStats:
+    """One worker's loop until the study holds ``trials`` trials (module docstring); ``study``:
+    the search's study already opened by this process (else opened here)."""
     import optuna
 
     batch = batch or batch_size(plan)
-    study = open_study(plan, url, heartbeat=heartbeat, population=batch)
+    if study is None:
+        study = open_study(plan, url, heartbeat=heartbeat, population=batch)
     mirror = Mirror(study)
     dists = distributions(plan)
     worker = f"{socket.gethostname()}:{os.getpid()}"
     stats = SearchStats()
     while True:
         optuna.storages.fail_stale_trials(study)
-        counted, running = _counted(study)
-        waiting = len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.WAITING,)))
+        counted, running, waiting = _counted(study)
         n = min(batch, trials - counted + waiting)
         if n <= 0:
             if running == 0:
@@ -132,10 +135,10 @@ def run_search(plan: TunePlan, url: str, trials: int, *, workers: int = 1,
         raise UserError(f"--workers must be at least 1, got {workers}")
     if heartbeat <= 0:
         raise UserError(f"--heartbeat must be > 0 s, got {heartbeat}")
-    open_study(plan, url, heartbeat=heartbeat, population=batch or batch_size(plan))
-    if workers == 1:
+    study = open_study(plan, url, heartbeat=heartbeat, population=batch or batch_size(plan))
+    if workers == 1:  # the study opened above (opening one costs ~0.1 s of schema checks)
         return work(plan, url, trials, threads=None, heartbeat=heartbeat, batch=batch,
-                    progress=progress)
+                    progress=progress, study=study)
     ctx = multiprocessing.get_context("spawn")
     procs = [ctx.Process(target=_worker_main, args=(plan, url, trials, heartbeat, batch))
              for _ in range(workers)]
