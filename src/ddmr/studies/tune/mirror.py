@@ -67,26 +67,28 @@ class Mirror:
         return taken
 
     def _claim(self, template) -> int | None:
-        """Write ``template`` as a database trial and make it this worker's running trial.
+        """Write ``template`` as a database trial and make it this worker's running trial
+        through Optuna's public API (without the row writer).
 
-        With the row writer: created running, with its heartbeat, in one transaction.
-        Otherwise created *waiting*, given a heartbeat, then set running: a worker killed at
-        any point leaves either a waiting trial (which the next worker runs) or a running one
-        with a heartbeat (which goes stale and is retried), never a running trial nobody
-        watches.
+        Created *waiting*, given a heartbeat, then set running: a worker killed at any point
+        leaves either a waiting trial (which the next worker runs) or a running one with a
+        heartbeat (which goes stale and is retried), never a running trial nobody watches.
         None when another worker took the waiting trial first."""
         from optuna.trial import TrialState
 
-        if self.rows is not None:
-            return self.rows.create_running(self.db._study_id, template.params,
-                                            template.distributions, template.system_attrs)
         storage = self.db._storage
         trial_id = storage.create_new_trial(self.db._study_id, template)
         storage.record_heartbeat(trial_id)
         return trial_id if storage.set_trial_state_values(trial_id, TrialState.RUNNING) else None
 
+    def _sample(self, dists: dict):
+        """A fresh in-memory trial and its frozen copy (gains, sampler's attributes)."""
+        trial = self.mem.ask(dists)
+        return trial, self.mem._storage.get_trial(trial._trial_id)
+
     def ask(self, n: int, dists: dict) -> list[Asked]:
-        """Up to ``n`` trials: retries waiting in the database first, then fresh ones."""
+        """Up to ``n`` trials: retries waiting in the database first, then fresh ones (with
+        the row writer: all written running, with heartbeats, in one transaction)."""
         from optuna.trial import FrozenTrial, TrialState
 
         out = []
@@ -94,9 +96,13 @@ class Mirror:
             self.db._storage.record_heartbeat(t._trial_id)
             self.mem.enqueue_trial(t.params)
             out.append(Asked(self.mem.ask(dists), t._trial_id, dict(t.params)))
+        if self.rows is not None:
+            fresh = [self._sample(dists) for _ in range(n - len(out))]
+            ids = self.rows.create_running(self.db._study_id, [
+                (f.params, f.distributions, dict(f.system_attrs)) for _, f in fresh])
+            return out + [Asked(t, i, dict(f.params)) for (t, f), i in zip(fresh, ids)]
         while len(out) < n:
-            trial = self.mem.ask(dists)
-            frozen = self.mem._storage.get_trial(trial._trial_id)
+            trial, frozen = self._sample(dists)
             template = FrozenTrial(
                 number=0, state=TrialState.WAITING, value=None, datetime_start=None,
                 datetime_complete=None, params=frozen.params, distributions=frozen.distributions,
@@ -109,25 +115,30 @@ class Mirror:
             out.append(Asked(trial, trial_id, dict(frozen.params)))
         return out
 
-    def tell(self, asked: Asked, values, *, failed: bool, attrs: dict, constraints: dict) -> None:
-        """Finish ``asked`` here and in the database."""
+    def tell(self, results: list[tuple[Asked, list | None, dict, dict]]) -> None:
+        """Finish each ``(asked, values, user_attrs, constraints)`` (values None: failed) in
+        the database (with the row writer: all in one transaction), then here."""
         from optuna.trial import TrialState
 
-        for key, value in constraints.items():
-            asked.mem.set_constraint(key, value)
-        system = {key: value for key, value in
-                  self.mem._storage.get_trial(asked.mem._trial_id).system_attrs.items()
-                  if key.startswith("constraints")}
-        state = TrialState.FAIL if failed else TrialState.COMPLETE
-        values = None if failed else values
+        rows = []
+        for asked, values, attrs, constraints in results:
+            for key, value in constraints.items():
+                asked.mem.set_constraint(key, value)
+            system = {key: value for key, value in
+                      self.mem._storage.get_trial(asked.mem._trial_id).system_attrs.items()
+                      if key.startswith("constraints")}
+            state = TrialState.FAIL if values is None else TrialState.COMPLETE
+            rows.append((asked.trial_id, state, values, attrs, system))
         if self.rows is not None:
-            self.rows.finish(asked.trial_id, state, values, attrs, system)
+            self.rows.finish(rows)
         else:
             storage = self.db._storage
-            for key, value in {**attrs, **system}.items():
-                setter = (storage.set_trial_system_attr if key in system
-                          else storage.set_trial_user_attr)
-                setter(asked.trial_id, key, value)
-            storage.set_trial_state_values(asked.trial_id, state=state, values=values)
-        self.mem.tell(asked.mem, values, state=state)
-        self._seen.add(asked.trial_id)
+            for trial_id, state, values, attrs, system in rows:
+                for key, value in attrs.items():
+                    storage.set_trial_user_attr(trial_id, key, value)
+                for key, value in system.items():
+                    storage.set_trial_system_attr(trial_id, key, value)
+                storage.set_trial_state_values(trial_id, state=state, values=values)
+        for (asked, values, _, _), row in zip(results, rows):
+            self.mem.tell(asked.mem, values, state=row[1])
+            self._seen.add(asked.trial_id)

@@ -70,6 +70,7 @@ def _counted(study) -> tuple[int, int, int]:
 
 
 def _tell(mirror: Mirror, plan: TunePlan, asked: list[Asked], ev, worker: str) -> None:
+    results = []
     for i, a in enumerate(asked):
         values = ev.objectives[i]
         failed = bool(ev.diverged[i]) or not bool(np.all(np.isfinite(values)))
@@ -78,8 +79,9 @@ def _tell(mirror: Mirror, plan: TunePlan, asked: list[Asked], ev, worker: str) -
             attrs["diverged"] = int(ev.diverged[i])
         constraints = {c.text: float(v) for c, v in zip(plan.constraints, ev.constraints[i])
                        if np.isfinite(v)}
-        mirror.tell(a, [float(v) for v in values], failed=failed, attrs=attrs,
-                    constraints=constraints)
+        results.append((a, None if failed else [float(v) for v in values], attrs,
+                        constraints))
+    mirror.tell(results)
 
 
 def work(plan: TunePlan, url: str, trials: int, *, threads: int | None, heartbeat: float,
