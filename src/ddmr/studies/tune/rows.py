@@ -54,28 +54,28 @@ class RowWriter:
         stale)."""
         from optuna.distributions import distribution_to_json
         from optuna.trial import TrialState
-        from sqlalchemy import insert
 
         m = self._m
-        ids = []
         with self._scoped(self._rdb.scoped_session) as session:
             # the study's row lock serialises trial numbers between workers, as Optuna does
             m.StudyModel.find_or_raise_by_id(study_id, session, for_update=True)
-            for params, dists, system_attrs in trials:
-                trial = m.TrialModel(study_id=study_id, number=None,
-                                     state=TrialState.RUNNING, datetime_start=datetime.now())
-                session.add(trial)
-                session.flush()
-                trial.number = trial.count_past_trials(session)
-                tid = trial.trial_id
-                session.execute(insert(m.TrialParamModel), [
-                    {"trial_id": tid, "param_name": k,
-                     "param_value": dists[k].to_internal_repr(v),
-                     "distribution_json": distribution_to_json(dists[k])}
-                    for k, v in params.items()])
-                self._attrs(session, m.TrialSystemAttributeModel, tid, system_attrs)
-                session.add(m.TrialHeartbeatModel(trial_id=tid))
-                ids.append(tid)
+            now = datetime.now()
+            made = [m.TrialModel(study_id=study_id, number=None, state=TrialState.RUNNING,
+                                 datetime_start=now) for _ in trials]
+            session.add_all(made)
+            session.flush()  # ids, consecutive for this study while its row is locked
+            first = made[0].count_past_trials(session) if made else 0
+            for i, trial in enumerate(made):
+                trial.number = first + i
+            ids = [t.trial_id for t in made]
+            self._insert(session, m.TrialParamModel, [
+                {"trial_id": tid, "param_name": k, "param_value": d[k].to_internal_repr(v),
+                 "distribution_json": distribution_to_json(d[k])}
+                for tid, (params, d, _) in zip(ids, trials) for k, v in params.items()])
+            self._insert(session, m.TrialSystemAttributeModel, [
+                {"trial_id": tid, "key": k, "value_json": json.dumps(v)}
+                for tid, (_, _, attrs) in zip(ids, trials) for k, v in attrs.items()])
+            self._insert(session, m.TrialHeartbeatModel, [{"trial_id": tid} for tid in ids])
         return ids
 
     def finish(self, trials: list[tuple[int, object, list | None, dict, dict]]) -> None:
@@ -83,34 +83,42 @@ class RowWriter:
         (None for a failed trial), the attributes and the state, all in one transaction;
         raises Optuna's ``UpdateFinishedTrialError`` (and writes none) when one is already
         finished."""
-        from sqlalchemy import insert
-
         m = self._m
+        ids = [row[0] for row in trials]
         with self._scoped(self._rdb.scoped_session) as session:
-            for trial_id, state, values, user_attrs, system_attrs in trials:
-                trial = m.TrialModel.find_or_raise_by_id(trial_id, session, for_update=True)
-                self._rdb.check_trial_is_updatable(trial_id, trial.state)
-                self._attrs(session, m.TrialUserAttributeModel, trial_id, user_attrs)
-                self._attrs(session, m.TrialSystemAttributeModel, trial_id, system_attrs)
-                if values is not None:
-                    rows = []
-                    for objective, v in enumerate(values):
-                        stored, kind = m.TrialValueModel.value_to_stored_repr(v)
-                        rows.append({"trial_id": trial_id, "objective": objective,
-                                     "value": stored, "value_type": kind})
-                    session.execute(insert(m.TrialValueModel), rows)
-                trial.state = state
-                trial.datetime_complete = datetime.now()
+            held = {t.trial_id: t for t in session.query(m.TrialModel).filter(
+                m.TrialModel.trial_id.in_(ids)).with_for_update()}
+            values = []
+            for trial_id, state, vals, _, _ in trials:
+                self._rdb.check_trial_is_updatable(trial_id, held[trial_id].state)
+                for objective, v in enumerate(vals or ()):
+                    stored, kind = m.TrialValueModel.value_to_stored_repr(v)
+                    values.append({"trial_id": trial_id, "objective": objective,
+                                   "value": stored, "value_type": kind})
+            self._replace(session, m.TrialUserAttributeModel, {r[0]: r[3] for r in trials})
+            self._replace(session, m.TrialSystemAttributeModel, {r[0]: r[4] for r in trials})
+            self._insert(session, m.TrialValueModel, values)
+            now = datetime.now()
+            for trial_id, state, _, _, _ in trials:
+                held[trial_id].state = state
+                held[trial_id].datetime_complete = now
 
     @staticmethod
-    def _attrs(session, model, trial_id: int, attrs: dict) -> None:
-        """Set ``attrs`` (replacing rows of the same keys, e.g. a retried trial's copies)."""
-        from sqlalchemy import delete, insert
+    def _insert(session, model, rows: list[dict]) -> None:
+        from sqlalchemy import insert
 
+        if rows:
+            session.execute(insert(model), rows)
+
+    def _replace(self, session, model, attrs: dict[int, dict]) -> None:
+        """Set each trial's ``attrs`` (replacing rows of the same keys: a retried trial's
+        copies of its first run's attributes)."""
+        from sqlalchemy import and_, delete, or_
+
+        attrs = {tid: a for tid, a in attrs.items() if a}
         if not attrs:
             return
-        session.execute(delete(model).where(model.trial_id == trial_id,
-                                            model.key.in_(list(attrs))))
-        session.execute(insert(model), [{"trial_id": trial_id, "key": k,
-                                         "value_json": json.dumps(v)}
-                                        for k, v in attrs.items()])
+        session.execute(delete(model).where(or_(*[
+            and_(model.trial_id == tid, model.key.in_(list(a))) for tid, a in attrs.items()])))
+        self._insert(session, model, [{"trial_id": tid, "key": k, "value_json": json.dumps(v)}
+                                      for tid, a in attrs.items() for k, v in a.items()])
