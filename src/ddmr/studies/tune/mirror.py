@@ -130,15 +130,20 @@ class Mirror:
             state = TrialState.FAIL if values is None else TrialState.COMPLETE
             rows.append((asked.trial_id, state, values, attrs, system))
         if self.rows is not None:
-            self.rows.finish(rows)
+            self.rows.finish(rows)  # skips a trial another worker already failed as stale
         else:
+            from optuna.exceptions import UpdateFinishedTrialError
+
             storage = self.db._storage
             for trial_id, state, values, attrs, system in rows:
-                for key, value in attrs.items():
-                    storage.set_trial_user_attr(trial_id, key, value)
-                for key, value in system.items():
-                    storage.set_trial_system_attr(trial_id, key, value)
-                storage.set_trial_state_values(trial_id, state=state, values=values)
+                try:
+                    for key, value in attrs.items():
+                        storage.set_trial_user_attr(trial_id, key, value)
+                    for key, value in system.items():
+                        storage.set_trial_system_attr(trial_id, key, value)
+                    storage.set_trial_state_values(trial_id, state=state, values=values)
+                except UpdateFinishedTrialError:  # failed as stale by another worker, retried
+                    continue
         for (asked, values, _, _), row in zip(results, rows):
             self.mem.tell(asked.mem, values, state=row[1])
             self._seen.add(asked.trial_id)

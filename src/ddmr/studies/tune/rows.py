@@ -78,19 +78,21 @@ class RowWriter:
             self._insert(session, m.TrialHeartbeatModel, [{"trial_id": tid} for tid in ids])
         return ids
 
-    def finish(self, trials: list[tuple[int, object, list | None, dict, dict]]) -> None:
+    def finish(self, trials: list[tuple[int, object, list | None, dict, dict]]) -> set[int]:
         """For each ``(trial_id, state, values, user_attrs, system_attrs)``: record the values
         (None for a failed trial), the attributes and the state, all in one transaction;
-        raises Optuna's ``UpdateFinishedTrialError`` (and writes none) when one is already
-        finished."""
+        returns the ids it left alone because they were already finished: a worker whose
+        heartbeat was late finds its trial failed as stale by another, which retries it with the
+        same gains (``ddmr.studies.tune.storage``)."""
         m = self._m
         ids = [row[0] for row in trials]
         with self._scoped(self._rdb.scoped_session) as session:
             held = {t.trial_id: t for t in session.query(m.TrialModel).filter(
                 m.TrialModel.trial_id.in_(ids)).with_for_update()}
+            finished = {tid for tid, t in held.items() if t.state.is_finished()}
+            trials = [row for row in trials if row[0] not in finished]
             values = []
             for trial_id, state, vals, _, _ in trials:
-                self._rdb.check_trial_is_updatable(trial_id, held[trial_id].state)
                 for objective, v in enumerate(vals or ()):
                     stored, kind = m.TrialValueModel.value_to_stored_repr(v)
                     values.append({"trial_id": trial_id, "objective": objective,
@@ -102,6 +104,7 @@ class RowWriter:
             for trial_id, state, _, _, _ in trials:
                 held[trial_id].state = state
                 held[trial_id].datetime_complete = now
+        return finished
 
     @staticmethod
     def _insert(session, model, rows: list[dict]) -> None:
