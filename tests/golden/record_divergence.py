@@ -26,7 +26,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-from golden.record_results import encode, trace_digest  # noqa: E402
+from golden.record_results import encode, run_record  # noqa: E402
 
 OUT = HERE / "divergence.json"
 
@@ -39,16 +39,7 @@ def main() -> None:
     for case, want in sorted(CASES.items()):
         if want["divergence"] is None:
             continue
-        result = ddmr.simulate(scenario_of(case))
-        div = result.divergence
-        cases[case] = {
-            "rows": int(result.t.shape[0]),
-            "divergence": None if div is None else {"signal": div.signal, "time": div.time,
-                                                    "value": div.value},
-            "final_state": result.final_state(),
-            "trace_digest": trace_digest(result),
-            "metrics": ddmr.compute_metrics(result),
-        }
+        cases[case] = run_record(scenario_of(case))
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=HERE, capture_output=True,
                             text=True, check=False).stdout.strip() or None
     data = {"recorded_at_commit": commit, "ddmr_version": ddmr.__version__,

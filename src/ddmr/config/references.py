@@ -13,6 +13,12 @@ from ddmr.config.numbers import (MAX_LIST_ITEMS, TIME_LIMIT, Angle, Length, Posi
 __all__ = ["CircleReference", "LineReference", "FigureEightReference", "WaypointsReference"]
 
 
+def _nonzero(value: float, why: str) -> float:
+    if value == 0.0:
+        raise ValueError(f"must be non-zero: {why}")
+    return value
+
+
 class CircleReference(_Strict):
     """x_d = c_x + R cos(Ωt + φ₀), y_d = c_y + R sin(Ωt + φ₀); Ω > 0 is counter-clockwise."""
 
@@ -23,12 +29,8 @@ class CircleReference(_Strict):
     omega: Rate = 1.0
     phase: Angle = 0.0
 
-    @field_validator("omega")
-    @classmethod
-    def _moving(cls, value: float) -> float:
-        if value == 0.0:
-            raise ValueError("must be non-zero: a circle with Ω = 0 is a point, not a trajectory")
-        return value
+    _moving = field_validator("omega")(lambda value: _nonzero(value, "a circle with Ω = 0 is "
+                                                                   "a point, not a trajectory"))
 
     def as_vector(self):
         """The kernel's parameter vector (``ddmr.trajectories.circle_vector``)."""
@@ -60,12 +62,8 @@ class FigureEightReference(_Strict):
     amplitude: Length = 2.0
     omega: Rate = 0.5
 
-    @field_validator("omega")
-    @classmethod
-    def _moving(cls, value: float) -> float:
-        if value == 0.0:
-            raise ValueError("must be non-zero: a figure-eight with Ω = 0 does not move")
-        return value
+    _moving = field_validator("omega")(lambda value: _nonzero(value, "a figure-eight with "
+                                                                   "Ω = 0 does not move"))
 
     def as_vector(self):
         from ddmr.kernel.references import figure_eight_vector

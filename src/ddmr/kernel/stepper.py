@@ -39,17 +39,16 @@ from ddmr.kernel import mvec  # noqa: E402
 from ddmr.kernel.cascade import clip_torque, open_loop_torque  # noqa: E402
 from ddmr.kernel.checks import TORQUE_LIMIT, first_bad, suspect  # noqa: E402
 from ddmr.kernel.disturbances import external_torque, matched_term  # noqa: E402
-from ddmr.kernel.model.dynamics import (N_STATE, SERIES_SHIFT_LIMIT, sincos_shift,  # noqa: E402
-                                        sincos_shift_series)
+from ddmr.kernel.model.dynamics import N_STATE, SERIES_SHIFT_LIMIT  # noqa: E402
 from ddmr.kernel.model.kinematics import posture_error  # noqa: E402
 from ddmr.kernel.model.parameters import N_PARAMS  # noqa: E402
-from ddmr.kernel.plant import rk4_increments  # noqa: E402
 from ddmr.kernel.references import tracking_reference  # noqa: E402
 from ddmr.kernel.rows import load_rows, store_rows  # noqa: E402
 
 L = LOOP.LANES
 OPEN_LOOP = LOOP.OPEN_LOOP
 cascade_step = LOOP.cascade_step
+lane_step = LOOP._lane_step  # one RK4 step of a lane, as the loop takes it
 N_OG, N_OK, N_IG, N_IK, N_CFG = LOOP.N_OG, LOOP.N_OK, LOOP.N_IG, LOOP.N_IK, LOOP.N_CFG
 N_CM, N_OM, N_IM, N_CH = LOOP.N_CM, LOOP.N_OM, LOOP.N_IM, LOOP.N_CH
 W_P, W_PN, W_X0, W_X, W_XN = LOOP.W_P, LOOP.W_PN, LOOP.W_X0, LOOP.W_X, LOOP.W_XN
@@ -125,22 +124,9 @@ def _inputs(W, S, T, ext_samples, ext_cfg):
 
 @kernel_function
 def _advance(W, S, i, h, series_only):
-    """One RK4 substep of robot i into the next-state rows; returns the largest angle shift."""
-    X = load_rows(W, W_X + i, N_STATE, L)
-    rho = load_rows(S, S_RHO + i, 6, L)
-    c1, s1 = W[W_TRIG + i], W[W_TRIG + L + i]
-    inc = rk4_increments(load_rows(W, W_P + i, N_PARAMS, L), c1, s1, X[5], X[6],
-                         W[W_TAU + i] + W[W_EXT + i], W[W_TAU + L + i] + W[W_EXT + L + i],
-                         rho[0], rho[1], rho[2], rho[3], rho[4], rho[5], h, series_only)
-    store_rows(W, W_XN + i, (X[0] + inc[0], X[1] + inc[1], X[2] + inc[2], X[3] + inc[3],
-                             X[4] + inc[4], X[5] + inc[5], X[6] + inc[6]), L)
-    if series_only:
-        c_next, s_next = sincos_shift_series(c1, s1, inc[2])
-    else:
-        c_next, s_next = sincos_shift(c1, s1, inc[2])
-    W[W_TRIG_NEXT + i] = c_next
-    W[W_TRIG_NEXT + L + i] = s_next
-    return inc[7]
+    """One RK4 substep of robot i into the next-state rows (the loop's ``_lane_step``, with ρ
+    of this robot's own clock); returns the largest angle shift."""
+    return lane_step(W, i, series_only, W_XN, W_TRIG_NEXT, load_rows(S, S_RHO + i, 6, L), h)
 
 
 @kernel_function
