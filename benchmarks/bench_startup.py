@@ -76,7 +76,10 @@ def render(r: dict) -> list[str]:
              f"(`pip install .`, then three runs each with its own empty cache): median "
              f"**{c['median_s']:.1f} s** (target ≤ 20 s; runs: "
              f"{', '.join(f'{x:.1f}' for x in c['runs'])} s), peak memory "
-             f"{c['max_rss_kb'] / 1024:.0f} MiB. It says on stderr: \"{c['notice']}\"", "",
+             f"{c['max_rss_kb'] / 1024:.0f} MiB. "
+             + (f"It says on stderr: \"{c['notice']}\"" if c["notice"] else
+                "Its stderr is not a terminal here, so it shows no progress line (on a terminal "
+                "the compile is a progress phase with its estimate)."), "",
              "| warm command (child process) | median wall | ratio to `import numpy` |",
              "|---|---|---|"]
     for key, v in r.items():
