@@ -75,3 +75,66 @@ def _pose(data) -> tuple[float, float, float]:
     w, x, y, z = data.qpos[3:7]
     return (float(data.qpos[0]), float(data.qpos[1]),
             math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+class LoopController:
+    """ddmr's controller of ``scenario``, stepped from outside: the composed loop's own
+    controller stage (``ddmr.kernel.loop._controller_stage``) on a state given each period."""
+
+    def __init__(self, scenario):
+        from ddmr.sim.inputs import build_inputs
+
+        k = build_inputs(scenario)
+        self.inputs, self.loop = k, k.composition(lanes=1)
+        self.W = np.zeros(self.loop.N_W)
+        self.loop.pack_lane(self.W, 0, k.P, k.Pn, k.X0, k.outer_gains, k.inner_gains,
+                            k.cascade, k.T)
+        self.schedule = np.ascontiguousarray(k.schedule[None, :, :])
+        self.n_sched = np.array([k.schedule.shape[0]], dtype=np.int64)
+        self.sense = np.zeros((1, 0, 7))
+
+    def step(self, k: int, X) -> tuple[float, float]:
+        """The torques [N m] at sample k for the state X (x, y, θ, φ_r, φ_l, φ̇_r, φ̇_l)."""
+        from ddmr.kernel.references import tracking_reference
+
+        loop, inp, W = self.loop, self.inputs, self.W
+        for j in range(7):
+            W[loop.W_X + j] = X[j]
+        t = k * inp.T
+        ref = tracking_reference(inp.ref_kind, inp.refp, t)
+        loop._controller_stage(W, t, inp.T, ref, self.schedule, self.n_sched, inp.ref_kind,
+                               inp.refp, k, self.sense)
+        return float(W[loop.W_TAU]), float(W[loop.W_TAU + 1])
+
+
+def mujoco_closed_loop(scenario, solref: float = 0.02, settle: float = 0.5
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """The states X (n + 1, 7) of the MuJoCo robot (``scenario``'s robot and ``[traction]``)
+    under ddmr's controller of ``scenario``, every control period T, the plant stepped at
+    T / substeps; poses and wheel angles from the settled start, the heading's frame that of
+    ``scenario.initial``; and the axle centre's sideways velocity w [m/s] (n + 1,)."""
+    import mujoco
+
+    sim = scenario.sim
+    h = sim.control_period / sim.substeps
+    model = mujoco.MjModel.from_xml_string(mjcf(scenario.robot, scenario.traction, h, solref))
+    data = mujoco.MjData(model)
+    for _ in range(int(round(settle / h))):
+        mujoco.mj_step(model, data)
+    start, wheels0 = _pose(data), (float(data.qpos[7]), float(data.qpos[8]))
+    controller = LoopController(scenario)
+    x0, y0, th0 = scenario.initial.x, scenario.initial.y, scenario.initial.theta
+    turn = th0 - start[2]  # the engine's settled frame onto the scenario's start
+    c, s = math.cos(turn), math.sin(turn)
+    out, lateral = np.empty((sim.n_steps + 1, 7)), np.empty(sim.n_steps + 1)
+    for k in range(sim.n_steps + 1):
+        x, y, th = _pose(data)
+        dx, dy = x - start[0], y - start[1]
+        out[k] = (x0 + c * dx - s * dy, y0 + s * dx + c * dy, th + turn,
+                  data.qpos[7] - wheels0[0], data.qpos[8] - wheels0[1], data.qvel[6],
+                  data.qvel[7])
+        lateral[k] = -math.sin(th) * data.qvel[0] + math.cos(th) * data.qvel[1]
+        data.ctrl[:] = controller.step(k, out[k])
+        for _ in range(sim.substeps):
+            mujoco.mj_step(model, data)
+    return out, lateral

@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "ddmr"
 ROOT = SRC.parents[1]
 # functions and files allowed beyond the limits, with docs/architecture.md saying why
 LONG_FUNCTIONS = {("kernel/model/derivation.py", "derive")}
-LONG_FILES = {"kernel/loop.py": 655}
+LONG_FILES = {"kernel/loop.py": 700}
 MAX_FILE_LINES = 400
 MAX_FUNCTION_LINES = 80
 

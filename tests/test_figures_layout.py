@@ -61,8 +61,9 @@ def run_results(compared):
     open_loop = simulate(Scenario(name="open", controller=OpenLoopController(torque_right=0.78),
                                   sim=SimSettings(t_final=1.0)))
     results = compared["thesis-circle"][0]
+    slipping = simulate(load_scenario("thesis-circle-slip", ["sim.t_final=2"]))
     return {"closed": results["thesis"], "diverged": results["wrong-model"],
-            "open": open_loop}
+            "open": open_loop, "slipping": slipping}
 
 
 def _text_artists(fig):
@@ -117,7 +118,7 @@ def test_run_figures_inside_the_canvas(run_results):
         for stem, fig in plots.run_figures(result).items():
             assert fig.get_layout_engine() is not None
             counts[f"{kind}/{stem}"] = assert_inside(fig, f"{kind}/{stem}")
-    assert len(counts) == 8 + 8 + 3
+    assert len(counts) == 8 + 8 + 3 + 9  # the slipping run adds slip.png
     assert min(counts.values()) >= 5  # a title, labels, a legend and both axes at least
 
 

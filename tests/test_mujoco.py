@@ -1,5 +1,5 @@
 """MuJoCo (the ``crosscheck`` extra) against ddmr's plants: open-loop straight and turning runs
-under constant torques (docs/traction.md). The engine's contact is soft: its slip is what the
+under constant torques, and a closed-loop run under ddmr's controller (docs/traction.md). The engine's contact is soft: its slip is what the
 traction model, at stiffnesses matched to the contact's time constant, explains."""
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def _gaps(tau_r, tau_l, solref):
 def test_straight_run(solref):
     ideal, (to_ideal, _), (to_slip, _) = _gaps(0.78, 0.78, solref)
     assert ideal[0] == pytest.approx(70.909, abs=1e-3)
-    assert to_slip < 5e-3  # measured 6.8e-4 m (0.02 s), 4.3e-3 m (0.005 s)
+    assert to_slip < 5e-3  # measured 7.7e-4 m (0.02 s), 4.3e-3 m (0.005 s)
     assert to_ideal < (0.03 if solref == 0.02 else 5e-3)  # measured 0.0266 m, 2.2e-3 m
 
 
@@ -51,3 +51,39 @@ def test_turning_run_is_closer_to_the_slip_model(solref):
     assert to_slip < 0.5 * to_ideal  # measured 0.089 vs 0.203 m; 0.020 vs 0.043 m
     assert turn_slip < turn_ideal
     assert to_ideal < (0.25 if solref == 0.02 else 0.06)
+
+
+def test_closed_loop_run_is_closer_to_the_slip_model():
+    """ddmr's thesis cascade (its own compiled controller stage, ``LoopController``) drives
+    the MuJoCo robot round the thesis circle from a start on it, at μ = 0.8; the same
+    scenario runs in ddmr with and without slip. Measured (10 s): the engine stays within
+    0.063 m of the slip model and 0.32 m of the no-slip one; both slipping plants end 1.5 cm
+    (engine) and 2.1 cm (slip model) off the reference, which the no-slip run reaches; late
+    sideways velocity −0.0104 m/s (engine), −0.0146 m/s (slip model), 0 (no slip)."""
+    from mujoco_robot import mujoco_closed_loop
+
+    import ddmr
+    from ddmr.config import load_scenario
+
+    k_x, k_y = MATCHED[0.02]
+    sc = load_scenario("thesis-circle-slip", [
+        "sim.substeps=1", "traction.mu=0.8", f"traction.stiffness_long={k_x}",
+        f"traction.stiffness_lat={k_y}", "initial.x=2", "initial.y=1",
+        f"initial.theta={math.pi / 2}"])
+    engine, engine_w = mujoco_closed_loop(sc)
+    slip = ddmr.simulate(sc)
+    ideal = ddmr.simulate(sc.with_overrides([], traction=None))
+    ref = np.stack([ideal.signal("x_d"), ideal.signal("y_d")], axis=1)
+
+    def apart(X):
+        return np.hypot(*(engine[:, :2] - X[:, :2]).T)
+
+    assert apart(slip.states).max() < 0.5 * apart(ideal.states).max()
+    final = [float(np.hypot(*(X[-1, :2] - ref[-1]))) for X in (engine, slip.states,
+                                                                  ideal.states)]
+    assert final[2] < 1e-3 < final[0] and 0.5 < final[1] / final[0] < 2.0
+    late = slice(len(engine) // 2, None)
+    w_engine, w_slip = engine_w[late].mean(), slip.signal("w")[late].mean()
+    assert w_engine < -1e-3 and abs(w_slip - w_engine) < 0.5 * abs(w_engine)
+    wheels = [X[late, 5].mean() for X in (engine, slip.states, ideal.states)]
+    assert abs(wheels[1] - wheels[0]) < 0.25 * abs(wheels[2] - wheels[0])

@@ -15,7 +15,8 @@ from ddmr.config import builtin_names, load_scenario
 from ddmr.config.actuators import motor_vector
 from ddmr.config.presets import PRESET_NAMES, preset_tables
 from ddmr.config.registry import controller_config
-from ddmr.config.robot_scenarios import KINDS, REAL_PRESETS, builtin_text, scenario_name
+from ddmr.config.robot_scenarios import (KINDS, REAL_PRESETS, SLIP_KINDS, SLIP_PRESETS,
+                                        builtin_text, scenario_name)
 from ddmr.errors import ScenarioError
 from ddmr.kernel.actuators import wheel_torque
 from ddmr.sim.simulate import simulate
@@ -51,14 +52,19 @@ def test_an_unknown_preset_exits_2_listing_the_known_ones():
 
 def test_the_builtin_scenarios_are_the_generated_ones():
     names = set(builtin_names())
+    from ddmr.config.loader import _builtin_text
+    from ddmr.config.robot_data import CASTERS
     for preset in REAL_PRESETS:
-        for kind in KINDS:
+        for kind in KINDS + (SLIP_KINDS if preset in SLIP_PRESETS else ()):
             name = scenario_name(preset, kind)
             assert name in names
-            from ddmr.config.loader import _builtin_text
             assert _builtin_text(name) == builtin_text(preset, kind), name
             sc = load_scenario(name)
             assert sc.robot.preset == preset and sc.actuators is not None
+            assert (sc.traction is not None) == (kind in SLIP_KINDS)
+            if sc.traction is not None:  # the preset's contact geometry fills the table
+                assert sc.traction.caster_x == CASTERS[preset]["caster_x"].value
+                assert sc.traction.com_height == CASTERS[preset]["com_height"].value
 
 
 def test_the_references_are_within_the_robots_reach():

@@ -324,3 +324,23 @@ def test_the_report_has_the_thesis_cascade_on_planned_references(out, html):
     rows = json.loads((out / "robots.json").read_text(encoding="utf-8"))["navigation"]
     assert len(rows) == 8 and "With a planned reference" in html
     assert all(r["collided"] == 0.0 and r["min_clearance"] > 0.0 for r in rows)
+
+
+def test_the_report_has_the_controllers_when_the_wheels_slip(out, html):
+    """robots.json's slip rows: every slip scenario × controller; the thesis cascade's row
+    re-simulated; slipping costs accuracy against rolling, most on the thesis robot."""
+    from ddmr.analysis.metrics import compute_metrics
+    from ddmr.studies.reproduce.slip_rows import SLIP_CONTROLLERS, slip_scenarios
+    rows = json.loads((out / "robots.json").read_text(encoding="utf-8"))["slip"]
+    assert len(rows) == len(slip_scenarios()) * len(SLIP_CONTROLLERS)
+    assert "When the wheels slip" in html
+    thesis = next(r for r in rows if r["scenario"] == "thesis-circle-slip"
+                  and r["controller"] == "thesis")
+    m = compute_metrics(simulate(load_scenario("thesis-circle-slip"), record=None))
+    assert thesis["final_position_error"] == m["final_position_error"]
+    assert thesis["rolling_final_position_error"] < 1e-4 < 1.0 < thesis["final_position_error"]
+    assert thesis["sliding_share"] > 0.9  # 1,041 N m at the start: the wheels spin at once
+    assert all(0.0 <= r["sliding_share"] <= 1.0 and r["peak_slip"] >= 0.0 for r in rows)
+    burger = next(r for r in rows if r["scenario"] == "turtlebot3-burger-slip"
+                  and r["controller"] == "thesis")
+    assert burger["final_position_error"] < 1e-3 and burger["sliding_share"] < 0.05

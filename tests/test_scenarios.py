@@ -30,14 +30,16 @@ EXPECTED_BUILTINS = {
     "thesis-disturbed": ("cascade", 1.0, (0.0, 0.0, 0.0)),
     "thesis-circle-encoders": ("cascade", 1.0, (0.0, 0.0, 0.0)),
     "thesis-circle-ekf": ("cascade", 1.0, (0.0, 0.0, 0.0)),
+    "thesis-circle-slip": ("cascade", 1.0, (0.0, 0.0, 0.0)),
+    "thesis-circle-split-mu": ("cascade", 1.0, (0.0, 0.0, 0.0)),
 }
 TABLE_5_1 = dict(m_c=6.0, m_w=0.5, a=0.1, D=0.25, r=0.05, I_c=3.0, I_m=0.5, I_w=0.01875)
 
 
 def test_builtin_names_are_the_documented_set():
-    from ddmr.config.robot_scenarios import KINDS, REAL_PRESETS, scenario_name
+    from ddmr.config.robot_scenarios import all_names
     from ddmr.config.nav_scenarios import MAPS, ROBOTS, nav_name
-    generated = {scenario_name(p, k) for p in REAL_PRESETS for k in KINDS}  # test_presets.py
+    generated = set(all_names())  # test_presets.py
     generated |= {nav_name(m, r) for m in MAPS for r in ROBOTS}  # test_navigation.py
     assert [n for n in builtin_names() if n not in generated] == sorted(EXPECTED_BUILTINS)
     assert generated <= set(builtin_names())
@@ -69,6 +71,10 @@ def test_builtin_validates_with_stated_values(name):
     assert d.matched.amplitude == (1.0 if disturbed else 0.0)
     assert d.external.variance == (10.0 if disturbed else 0.0)
     assert (s.sensing is None) == (name not in ("thesis-circle-encoders", "thesis-circle-ekf"))
+    slip = {"thesis-circle-slip": (0.3, None), "thesis-circle-split-mu": (0.8, 0.1)}
+    assert (s.traction is None) == (name not in slip)
+    if s.traction is not None:
+        assert (s.traction.mu, s.traction.mu_left) == slip[name]
 
 
 def test_disturbed_scenario_is_table_5_4():

@@ -11,7 +11,7 @@ import pytest
 from ddmr.config.params import RobotParams
 from ddmr.config.traction import STANDARD_GRAVITY, Traction, parse_traction, traction_vector
 from ddmr.errors import ScenarioError
-from ddmr.kernel.traction import contact_force, ground_forces, traction_run
+from ddmr.kernel.traction import contact_force, ground_forces, traction_constants, traction_run
 from ddmr.sim.traction import held_torques, ideal_states, traction_energy, traction_states
 
 ROBOT = RobotParams()
@@ -29,7 +29,7 @@ def _gap(k: float, substeps: int, n: int = 5000) -> float:
 def test_converges_to_rolling_at_first_order_in_the_stiffness():
     gaps = [_gap(k, s) for k, s in ((50.0, 1), (200.0, 1), (800.0, 4), (3200.0, 16))]
     orders = [math.log(a / b) / math.log(4.0) for a, b in zip(gaps, gaps[1:])]
-    assert gaps[0] == pytest.approx(0.02916, rel=1e-3)  # 5 s turning, 0.6/0.4 N m
+    assert gaps[0] == pytest.approx(0.02903, rel=1e-3)  # 5 s turning, 0.6/0.4 N m
     assert all(abs(p - 1.0) < 0.01 for p in orders), orders
     assert gaps[-1] < 5e-4
 
@@ -52,16 +52,18 @@ def test_a_torque_beyond_traction_spins_the_wheels():
     Z = traction_states(ROBOT, traction, held_torques(2.0, 2.0, 2000), T)
     u, rim = Z[-1, 7], ROBOT.r * Z[-1, 5]
     share = 1.0 - traction.caster_x ** -1 * ROBOT.m_c * ROBOT.a / M  # static wheel share
-    assert rim > u + 3.0  # r φ̇ ≫ v: the wheels spin (8.51 m/s against 4.62 m/s)
-    # the body gains μ g times the wheels' share of the load per second: the static share
-    # (0.714) and the caster unloading as the body accelerates (load transfer) make it 0.785
+    assert rim > u + 3.0  # r φ̇ ≫ v: the wheels spin (8.5 m/s against 4.67 m/s)
     assert 0.3 * STANDARD_GRAVITY * share * 2.0 < u < 0.3 * STANDARD_GRAVITY * 2.0
-    assert u == pytest.approx(4.6214, rel=1e-3)
+    # closed form: both wheels at μ N forward; the pitch balance with a_x = μ (N_r + N_l)/m gives
+    # N_r + N_l = m g (x_k − c_g)/(x_k − μ h): the body gains μ g × 0.794 per second
+    c_g, mu, h, x_k = ROBOT.m_c * ROBOT.a / M, 0.3, traction.com_height, traction.caster_x
+    assert u == pytest.approx(2.0 * mu * STANDARD_GRAVITY * (x_k - c_g) / (x_k - mu * h),
+                              rel=1e-3)
 
 
 def test_acceleration_stays_within_the_friction_circle():
     traction = Traction(mu=0.3)
-    TP = traction_vector(traction)
+    TP = traction_constants(ROBOT.as_array(), traction_vector(traction))
     P = ROBOT.as_array()
     tau = np.array([[3.0, -1.0]] * 1500 + [[-2.0, 2.5]] * 1500)
     Z = traction_states(ROBOT, traction, tau, T, substeps=2)
@@ -92,7 +94,8 @@ def test_contact_forces_only_dissipate():
         assert math.hypot(f_x, f_y) <= 15.0 * (1.0 + 1e-12)
     # unpowered from a slipping start (wheels spinning, body sliding sideways): energy decays
     Z0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 30.0, -10.0, 0.5, 0.8, 0.3])
-    Z = traction_run(ROBOT.as_array(), traction_vector(Traction(mu=0.5)), Z0,
+    Z = traction_run(ROBOT.as_array(), traction_constants(ROBOT.as_array(),
+                                                          traction_vector(Traction(mu=0.5))), Z0,
                      held_torques(0.0, 0.0, 3000), T, 1)
     E = traction_energy(ROBOT, Z)
     assert np.all(np.diff(E) <= 1e-12 * E[0])

@@ -31,7 +31,7 @@ from ddmr.sim.results import SimResult
 
 __all__ = [
     "STYLE", "plot_states", "plot_velocities", "plot_path", "plot_wheel_errors", "plot_torques",
-    "plot_tracking_errors", "plot_wheel_rotations", "plot_sliding", "run_figures",
+    "plot_tracking_errors", "plot_wheel_rotations", "plot_sliding", "plot_slip", "run_figures",
     "save_figures", "unwrap_reference_heading",
 ]
 
@@ -256,6 +256,26 @@ def plot_sliding(result: SimResult, *, symlog: bool = True) -> Figure:
     return fig
 
 
+def plot_slip(result: SimResult) -> Figure:
+    """Wheel slip (docs/traction.md): the wheels' longitudinal slip speeds r φ̇ − (u ± ω D)
+    [m/s] (> 0: spinning), and the body's sideways velocity w [m/s]; the share of time a wheel
+    slides in the title."""
+    need(result, "slip_r", "slip_l", "w", "slipping")
+    fig, axes = new_figure(2)
+    t = result.t
+    trace(axes[0], t, result.signal("slip_r"), label="right", **STYLE["right"])
+    trace(axes[0], t, result.signal("slip_l"), label="left", **STYLE["left"])
+    trace(axes[1], t, result.signal("w"), label="w", **STYLE["actual"])
+    for ax, ylabel in zip(axes, ("slip speed [m/s]", "sideways velocity w [m/s]")):
+        mark_divergence(ax, result)
+        finish(ax, ylabel, xlabel=None)
+    axes[-1].set_xlabel("t [s]", fontsize=STYLE["font_size"])
+    share = float(np.mean(result.signal("slipping")))
+    axes[0].set_title(titled(result, f"Wheel slip (a wheel slides {100 * share:.3g} % of the "
+                             f"time)"), fontsize=STYLE["font_size"] + 1)
+    return fig
+
+
 # --- sets -----------------------------------------------------------------------------------
 _CLOSED_LOOP_SET = (
     ("states", plot_states, ()),
@@ -266,15 +286,17 @@ _CLOSED_LOOP_SET = (
     ("tracking_errors", plot_tracking_errors, ()),
     ("wheel_rotations", plot_wheel_rotations, ("phi_r_d", "phi_l_d")),
     ("sliding", plot_sliding, ()),
+    ("slip", plot_slip, ("slip_r", "w")),
 )
-_OPEN_LOOP_SET = ("states", "velocities", "path")
+_OPEN_LOOP_SET = ("states", "velocities", "path", "slip")
 
 
 def run_figures(result: SimResult) -> dict[str, Figure]:
     """The figures relevant to one run, file stem -> figure.
 
     Open-loop runs: states, velocities, path. Closed-loop runs: also wheel_errors, torques,
-    tracking_errors, wheel_rotations and sliding, each when the run reports its signals.
+    tracking_errors, wheel_rotations and sliding, each when the run reports its signals; with
+    ``[traction]`` also slip.
     """
     closed = is_closed_loop(result)
     figs: dict[str, Figure] = {}

@@ -256,7 +256,7 @@ def render_report(figures: list[FigureEntry], claims: list[Claim], *,
                   comparisons: list[FigureEntry] = (), notes: list[str] = (),
                   errata: tuple[Erratum, ...] = ERRATA, provenance: Provenance,
                   robots_html: str = "", sensing_html: str = "",
-                  navigation_html: str = "") -> str:
+                  navigation_html: str = "", slip_html: str = "") -> str:
     """The complete HTML page (a string). ``notes`` are paragraphs of plain text placed after
     the summary (the experiment choices); ``robots_html``, a table of the thesis cascade on
     real robots, gets its own section."""
@@ -303,6 +303,13 @@ def render_report(figures: list[FigureEntry], claims: list[Claim], *,
                   "<p>The thesis cascade tracking a path planned through each built-in map "
                   "(docs/navigation.md), the robot's footprint checked against the map at "
                   "every control step.</p>", navigation_html]
+    if slip_html:
+        parts += ["<h2>When the wheels slip</h2>",
+                  "<p>The thesis cascade, as published and with conditional anti-windup, and two "
+                  "baselines on the circle with wheels that slip (docs/traction.md): the thesis "
+                  "robot and both TurtleBots on a floor of μ = 0.3 and on a split-μ floor (0.8 "
+                  "under the right wheel, 0.1 under the left), beside the same run on rolling "
+                  "wheels.</p>", slip_html]
     if comparisons:
         parts += ["<h2>Further comparisons</h2>",
                   "".join(_figure_block(f) for f in comparisons)]

@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ddmr.config.robot_data import META, PRESETS, values
+from ddmr.config.robot_data import CASTERS, META, PRESETS, values
 
 __all__ = ["PRESET_NAMES", "preset_tables", "robot_values", "expand_preset", "reset_for_preset",
            "describe_presets"]
@@ -29,13 +29,16 @@ def robot_values(name: str) -> dict[str, float]:
 
 def preset_tables(name: str) -> dict[str, Any]:
     """Preset ``name`` as scenario data: ``robot``, and where the robot has them ``actuators``
-    (``motor``, ``driver``), ``limits`` and the controller's ``torque_limit`` [N m]."""
+    (``motor``, ``driver``), ``limits``, the controller's ``torque_limit`` [N m] and the
+    contact geometry a ``[traction]`` table takes (``traction``: caster_x, com_height [m])."""
     data = PRESETS[name]
     out: dict[str, Any] = {"robot": robot_values(name)}
     if data.get("motor"):
         out["actuators"] = {"motor": values(data["motor"]), "driver": values(data["driver"])}
     if data.get("limits"):
         out["limits"] = values(data["limits"])
+    if name in CASTERS:  # the contact's geometry, used by a [traction] table
+        out["traction"] = values(CASTERS[name])
     torque = data.get("controller", {}).get("torque_limit")
     if torque is not None:
         out["torque_limit"] = torque.value
@@ -72,6 +75,8 @@ def expand_preset(data: Any) -> Any:
     for key in ("actuators", "limits"):
         if key in tables:
             out[key] = _merged(tables[key], data.get(key) or {})
+    if "traction" in tables and isinstance(data.get("traction"), Mapping):  # slip is asked for
+        out["traction"] = {**tables["traction"], **data["traction"]}
     ctrl = data.get("controller")
     if ("torque_limit" in tables and isinstance(ctrl, Mapping)
             and ctrl.get("type") == "cascade" and "torque_limit" not in ctrl):

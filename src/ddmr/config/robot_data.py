@@ -368,3 +368,22 @@ FOOTPRINTS: dict[str, Value] = {
     "pioneer-3dx": estimated(0.30, "m", "half the diagonal of 455 × 381 mm (remembered "
                              "datasheet size), centred on the axle"),
 }
+
+# --- the wheel-ground contact's geometry (docs/traction.md): the caster's contact point x_k [m]
+# ahead of the axle centre (negative: behind) and the centre of mass's height h [m]; the
+# ``[traction]`` table takes them from the preset unless it gives them ------------------------
+
+CASTERS: dict[str, dict[str, Value]] = {
+    "thesis": {"caster_x": estimated(0.30, "m", "not in the thesis: ahead of its centre of "
+                                     "mass (0.0857 m), 29 % of the weight on the caster"),
+               "com_height": estimated(0.10, "m", "not in the thesis: a 7 kg base")},
+    "turtlebot3-burger": {
+        "caster_x": estimated(-0.081, "m", "the rear ball caster's joint, x = −0.081 m, as "
+                              "remembered from turtlebot3_burger.urdf.xacro"),
+        "com_height": estimated(0.07, "m", "a third of the 192 mm height: battery and boards "
+                                "low in the stack")},
+    "turtlebot3-waffle-pi": {
+        "caster_x": estimated(-0.177, "m", "the two rear ball casters' joints, x = −0.177 m, "
+                              "as remembered from turtlebot3_waffle_pi.urdf.xacro"),
+        "com_height": estimated(0.05, "m", "a third of the 141 mm height")},
+}

@@ -9,6 +9,9 @@ them and the disturbances mean to it what Table 5.4 meant to the thesis robot:
   robot's circle has radius 2·(2D), its figure-eight amplitude 4·(2D) and its line starts one
   wheel separation to the side; the start (0, 0, 0) and the circle's centre (R, R) keep the
   thesis's geometry, scaled;
+* **slip** (docs/traction.md): the circle on a low-friction floor, μ = ``SLIP_MU``, and on a
+  split-μ floor, the left wheel on ``SPLIT_MU[1]`` and the right on ``SPLIT_MU[0]``, for the
+  presets whose contact geometry is known (``SLIP_PRESETS``);
 * **disturbance**: the same accelerations as Table 5.4. The Gaussian torque's σ scales with the
   torque that gives the thesis robot's acceleration to this one, σ ∝ m r (total mass, wheel
   radius); the matched term ρ(t) [rad/s²] with the rim's linear acceleration, ρ ∝ 1/r.
@@ -29,11 +32,17 @@ import tomli_w
 from ddmr.config.presets import preset_tables
 from ddmr.config.robot_data import META
 
-__all__ = ["REAL_PRESETS", "KINDS", "scenario_data", "scenario_name", "top_speed",
+__all__ = ["REAL_PRESETS", "KINDS", "SLIP_PRESETS", "SLIP_KINDS", "SLIP_MU", "SPLIT_MU",
+           "all_names", "scenario_data", "scenario_name", "top_speed",
            "disturbance_scale", "builtin_text"]
 
 REAL_PRESETS = ("turtlebot3-burger", "turtlebot3-waffle-pi", "pioneer-3dx")
 KINDS = ("circle", "figure-eight", "line", "disturbed")
+SLIP_KINDS = ("slip", "split-mu")
+# the Pioneer's estimated centre of mass lies ahead of its axle, its caster behind: no statics
+SLIP_PRESETS = ("turtlebot3-burger", "turtlebot3-waffle-pi")
+SLIP_MU = 0.3  # a wet or dusty floor
+SPLIT_MU = (0.8, 0.1)  # right wheel on a dry floor, left on a wet patch
 T_FINAL = 30.0  # [s]
 THESIS_M_R = (6.0 + 2 * 0.5) * 0.05  # thesis robot: total mass [kg] × wheel radius [m]
 THESIS_R = 0.05  # [m]
@@ -43,6 +52,19 @@ THESIS_RHO = 1.0  # [rad/s²] Table 5.4's matched amplitude
 
 def scenario_name(preset: str, kind: str) -> str:
     return f"{preset}-{kind}"
+
+
+def all_names() -> list[str]:
+    """The names of every generated scenario, preset by preset."""
+    return [scenario_name(p, k) for p in REAL_PRESETS
+            for k in KINDS + (SLIP_KINDS if p in SLIP_PRESETS else ())]
+
+
+def traction_table(kind: str) -> dict[str, float]:
+    """The ``[traction]`` table of a slip kind (the preset gives the contact's geometry)."""
+    if kind == "slip":
+        return {"mu": SLIP_MU}
+    return {"mu": SPLIT_MU[0], "mu_left": SPLIT_MU[1]}
 
 
 def top_speed(preset: str) -> float:
@@ -62,7 +84,7 @@ def disturbance_scale(preset: str) -> tuple[float, float]:
 
 def _reference(kind: str, separation: float, speed: float) -> tuple[dict, dict, str]:
     """(reference, initial pose, description) of one kind at ``speed`` [m/s]."""
-    if kind in ("circle", "disturbed"):
+    if kind in ("circle", "disturbed") + SLIP_KINDS:
         R = 2.0 * separation
         return ({"type": "circle", "center_x": R, "center_y": R, "radius": R,
                  "omega": speed / R, "phase": 0.0}, {"x": 0.0, "y": 0.0, "theta": 0.0},
@@ -95,6 +117,11 @@ def scenario_data(preset: str, kind: str) -> dict[str, Any]:
         "controller": {"type": "cascade"},
         "reference": ref,
     }
+    if kind in SLIP_KINDS:
+        data["traction"] = traction_table(kind)
+        data["description"] += (f"; wheels slipping on a floor of μ = {SLIP_MU:g}" if kind == "slip"
+                                else f"; on a split-μ floor, μ = {SPLIT_MU[0]:g} under the "
+                                     f"right wheel and {SPLIT_MU[1]:g} under the left")
     if kind == "disturbed":
         sigma, rho = disturbance_scale(preset)
         data["description"] += "; Table 5.4's disturbances at the same accelerations"
@@ -112,7 +139,7 @@ def builtin_text(preset: str, kind: str) -> str:
 
 def _write(directory: Path) -> None:
     for preset in REAL_PRESETS:
-        for kind in KINDS:
+        for kind in KINDS + (SLIP_KINDS if preset in SLIP_PRESETS else ()):
             path = directory / f"{scenario_name(preset, kind)}.toml"
             path.write_text(builtin_text(preset, kind), encoding="utf-8")
 

@@ -29,6 +29,7 @@ from ddmr.config.mpc import MPCController
 from ddmr.config.presets import expand_preset
 from ddmr.config.saturation import AntiWindup, DriveLimits, Governor
 from ddmr.config.sensing import Sensing, check_sensing
+from ddmr.config.traction import Traction, check_traction
 from ddmr.config.params import RobotParams
 from ddmr.config.maps import MapConfig
 from ddmr.config.planned import PlannedReference
@@ -305,6 +306,7 @@ class Scenario(_Strict):
     limits: DriveLimits | None = None  # None: no rate, speed or acceleration limit
     map: MapConfig | None = None  # None: no obstacles, no collision checks (docs/navigation.md)
     sensing: Sensing | None = None  # None: the controller sees the exact state (docs/sensing.md)
+    traction: Traction | None = None  # None: the wheels roll without slipping (docs/traction.md)
 
     @model_validator(mode="before")
     @classmethod
@@ -330,6 +332,8 @@ class Scenario(_Strict):
         check_held_samples(self.sim, self.disturbance)
         if self.sensing is not None:
             check_sensing(self.sensing, self.sim.control_period)
+        if self.traction is not None:
+            check_traction(self.traction, self.robot, self.sim)
         return self
 
     @model_validator(mode="after")

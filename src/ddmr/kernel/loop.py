@@ -33,6 +33,7 @@ LANES = 1
 ACTUATORS = ANALYTIC = LIMITS = False  # motors, drivers; φ̈_d from the rates; limits
 DELAY, JITTER = 0, False  # timing: computation delay [control periods]; jittered instants
 SENSING, FIX_LAG = 0, 0  # 1: odometry, 2: EKF (docs/sensing.md); a pose fix's latency [periods]
+TRACTION = False  # the wheels may slip (docs/traction.md)
 # --- composition: end
 
 from ddmr.kernel import mvec  # noqa: E402
@@ -57,6 +58,8 @@ from ddmr.kernel.saturation import (LIMIT_CHANNELS, N_LIMITS, governed_reference
                                     windup_correction)
 from ddmr.kernel.spending import (DRIVE_METRIC_NAMES, LIMIT_FLAGS, N_DRIVE_ACC,  # noqa: E402
                                   drive_finalize_into, drive_initial, drive_step)
+from ddmr.kernel.traction import (N_TRACTION, TRACTION_CHANNELS, body_channels,  # noqa: E402
+                                  traction_increments)
 
 DRIVE_METRICS = LIMITS or ACTUATORS  # what the drive spends, and the share at each limit
 METRICS = METRIC_NAMES + (DRIVE_METRIC_NAMES if DRIVE_METRICS else ())
@@ -99,9 +102,14 @@ else:
 N_CC = len(CHANNELS)  # the controller's channels; then the limits', the drivers', limit_torque
 CHANNELS += ((LIMIT_CHANNELS if LIMITS else ()) + (DRIVE_CHANNELS if ACTUATORS else ())
              + ((("limit_torque", "1"),) if DRIVE_METRICS else ()))
+CH_LIMIT_TORQUE = len(CHANNELS) - 1  # with DRIVE_METRICS
 _SENSE_CHANNELS = EKF_CHANNELS if SENSING == 2 else ODOMETRY_CHANNELS if SENSING else ()
-CHANNELS += _SENSE_CHANNELS  # the estimate and its error, last
+CH_SENSE = len(CHANNELS)
+CHANNELS += _SENSE_CHANNELS  # the estimate and its error
 N_SCH = len(_SENSE_CHANNELS)
+CH_BODY = len(CHANNELS)
+CHANNELS += TRACTION_CHANNELS if TRACTION else ()  # the body's velocities and the slip, last
+N_TP = N_TRACTION if TRACTION else 0
 N_CH = len(CHANNELS)
 N_MOT, N_DRV = (N_MOTOR, 2) if ACTUATORS else (0, 0)  # motor constants; V or i of both wheels
 N_LIM, N_LST = (N_LIMITS, 1) if LIMITS else (0, 0)  # limits' constants; σ [s]
@@ -142,7 +150,8 @@ _OFFSETS, N_ROWS = _layout(
     ("TRIG", 2), ("TRIG_NEXT", 2), ("FLAGS", 3), ("MOT", N_MOT), ("VOLT", N_DRV),
     ("CUR", N_DRV), ("CUR_NEXT", N_DRV), ("LIM", N_LIM), ("LST", N_LST), ("DACC", N_DACC),
     ("HOLD", N_HOLD), ("PREV", N_HOLD if JITTER else 0), ("RING", DELAY * N_HOLD),
-    ("SCFG", N_SCFG), ("SEN", N_SEN), ("FRING", 3 * FIX_LAG))
+    ("SCFG", N_SCFG), ("SEN", N_SEN), ("FRING", 3 * FIX_LAG), ("TP", N_TP),
+    ("BODY", 3 if TRACTION else 0))
 # restarting a lane relies on CM-OM-IM, TAU-EXT being adjacent
 W_P, W_PN, W_X0, W_X, W_XN = (_OFFSETS[k] for k in ("P", "PN", "X0", "X", "XN"))
 W_OG, W_OK, W_IG, W_IK, W_CFG = (_OFFSETS[k] for k in ("OG", "OK", "IG", "IK", "CFG"))
@@ -154,6 +163,7 @@ W_MOT, W_VOLT, W_CUR, W_CUR_NEXT = (_OFFSETS[k] for k in ("MOT", "VOLT", "CUR", 
 W_LIM, W_LST, W_DACC = _OFFSETS["LIM"], _OFFSETS["LST"], _OFFSETS["DACC"]
 W_HOLD, W_PREV, W_RING = _OFFSETS["HOLD"], _OFFSETS["PREV"], _OFFSETS["RING"]
 W_SCFG, W_SEN, W_FRING = _OFFSETS["SCFG"], _OFFSETS["SEN"], _OFFSETS["FRING"]
+W_TP, W_BODY = _OFFSETS["TP"], _OFFSETS["BODY"]  # traction constants; u, w, ω
 W_APPLIED = W_HOLD if TIMING else W_TAU  # the torques the plant holds, and records
 V_SHIFT = 2 * L if TIMING else W_VOLT - W_TAU  # from them to the voltages the motors hold
 N_W = N_ROWS * L
@@ -263,10 +273,14 @@ def _controller_stage(W, t, T, ref, schedule, n_sched, ref_kind, refp, k, sense)
         if LIMITS:
             _windup(W, i, t, T, rate, lim, channels, Xc, delivered, (slewed,) + flags)
         if DRIVE_METRICS:  # a torque command beyond the cascade's limit
-            W[W_CH + (N_CH - 1 - N_SCH) * L + i] = _torque_cut(channels, W[W_CFG + L + i])
+            W[W_CH + CH_LIMIT_TORQUE * L + i] = _torque_cut(channels, W[W_CFG + L + i])
         W[W_TAU + i] = tau_r
         W[W_TAU + L + i] = tau_l
         W[W_SUSPECT + i] = suspect(X, tau_r, tau_l, channels)
+        if TRACTION:
+            store_rows(W, W_CH + CH_BODY * L + i, body_channels(
+                load_rows(W, W_P + i, N_PARAMS, L), load_rows(W, W_TP + i, N_TP, L), X,
+                W[W_BODY + i], W[W_BODY + L + i], W[W_BODY + 2 * L + i]), L)
 
 
 @kernel_function
@@ -284,7 +298,7 @@ def _sense(W, i, k, T, X, noise):
                                    load_rows(W, W_SCFG + i, N_SCFG, L), W[W_PN + R * L + i],
                                    W[W_PN + D * L + i], then)
     store_rows(W, W_SEN + i, mem, L)
-    store_rows(W, W_CH + (N_CH - N_SCH) * L + i, channels[:N_SCH], L)
+    store_rows(W, W_CH + CH_SENSE * L + i, channels[:N_SCH], L)
     return Xc
 
 
@@ -379,6 +393,8 @@ def _lane_step(W, i, series, dst, trig_dst, rho, h, src):
     X = load_rows(W, W_X + i, N_STATE, L)
     c1 = W[W_TRIG + i]
     s1 = W[W_TRIG + L + i]
+    if TRACTION:
+        return _traction_lane_step(W, i, X, c1, s1, dst, trig_dst, rho, h, src)
     inc = rk4_increments(load_rows(W, W_P + i, N_PARAMS, L), c1, s1, X[5], X[6],
                          W[src + i] + W[W_EXT + i], W[src + L + i] + W[W_EXT + L + i],
                          rho[0], rho[1], rho[2], rho[3], rho[4], rho[5], h, series,
@@ -395,6 +411,24 @@ def _lane_step(W, i, series, dst, trig_dst, rho, h, src):
         W[W_CUR_NEXT + i] = inc[8]
         W[W_CUR_NEXT + L + i] = inc[9]
     return inc[7]
+
+
+@kernel_function
+def _traction_lane_step(W, i, X, c1, s1, dst, trig_dst, rho, h, src):
+    """``_lane_step`` of the slipping plant (``ddmr.kernel.traction``) on X and the body's
+    velocities, which it updates in place; library trig for the stages (never redone: 0)."""
+    Z, c_next, s_next, i_r, i_l = traction_increments(
+        load_rows(W, W_P + i, N_PARAMS, L), load_rows(W, W_TP + i, N_TP, L), c1, s1,
+        X + load_rows(W, W_BODY + i, 3, L), W[src + i] + W[W_EXT + i],
+        W[src + L + i] + W[W_EXT + L + i], rho, h, _lane_drive(W, i, src))
+    store_rows(W, dst + i, Z[:7], L)
+    store_rows(W, W_BODY + i, Z[7:], L)
+    W[trig_dst + i] = c_next
+    W[trig_dst + L + i] = s_next
+    if ACTUATORS:
+        W[W_CUR_NEXT + i] = i_r
+        W[W_CUR_NEXT + L + i] = i_l
+    return 0.0
 
 
 @kernel_function
@@ -471,6 +505,7 @@ def _restart_stopped(W):
             W[W_TRIG + L + i] = 0.0
             for j in range(N_DRV):
                 W[W_CUR + j * L + i] = 0.0
+            rolling_start(W, i)
             for j in range(N_LST):  # σ
                 W[W_LST + j * L + i] = 0.0
             for j in range(N_TIMING):  # adjacent blocks: HOLD, PREV, RING
@@ -567,6 +602,16 @@ def _record(W, i, row, ext_r, ext_l, rec_X, rec_tau, rec_ext, rec_ch):
 
 # --- packing the inputs of one lane -----------------------------------------------------------
 
+@kernel_function
+def rolling_start(W, i):
+    """With ``TRACTION``, lane i's body velocities at its initial state: rolling, u and ω from
+    the wheels' speeds, no sideways motion."""
+    if TRACTION:
+        r, d = W[W_P + R * L + i], W[W_P + D * L + i]
+        wr, wl = W[W_X0 + 5 * L + i], W[W_X0 + 6 * L + i]
+        store_rows(W, W_BODY + i, (0.5 * r * (wr + wl), 0.0, 0.5 * r * (wr - wl) / d), L)
+
+
 @njit(cache=True)
 def pack_lane(W, i, P, Pn, X0, og, ig, cfg, T):
     """Write run ``i``'s inputs into lane i of ``W`` (zeros elsewhere in its rows): parameters,
@@ -597,8 +642,11 @@ def pack_lane(W, i, P, Pn, X0, og, ig, cfg, T):
         W[W_MOT + j * L + i] = cfg[N_CFG + j]
     for j in range(N_LIM):
         W[W_LIM + j * L + i] = cfg[N_CFG + N_MOT + j]
-    for j in range(N_SCFG):  # then the sensing constants
+    for j in range(N_SCFG):  # then the sensing constants, and the traction constants
         W[W_SCFG + j * L + i] = cfg[N_CFG + N_MOT + N_LIM + j]
+    for j in range(N_TP):
+        W[W_TP + j * L + i] = cfg[N_CFG + N_MOT + N_LIM + N_SCFG + j]
+    rolling_start(W, i)
     W[W_TRIG + i] = 1.0
     W[W_ALIVE + i] = 1.0
 

@@ -181,6 +181,7 @@ def _observe(W, S, i, t, ref_kind, refp, obs):
 def _restart(W, S, i, shared, obs):
     """Robot i back to its initial state and the controller's initial memory, at k = 0."""
     store_rows(W, W_X + i, load_rows(W, W_X0 + i, N_STATE, L), L)
+    LOOP.rolling_start(W, i)  # with traction: the body's velocities too
     for j in range(N_MEMORY):  # the cascade's, the outer and the inner law's memory rows
         W[W_CM + j * L + i] = 0.0
     S[S_K + i] = 0.0

@@ -16,8 +16,9 @@ ground pushes back with F_i = −N_i (k_x s_x, k_y s_y), the linear law cut to t
 of the centre of mass, with the load transfer of the present acceleration (``normal_loads``).
 The caster swivels freely: it carries load, no horizontal force.
 
-``TP`` is the traction vector (``TRACTION_NAMES``): μ, k_x [s/m], k_y [s/m], the caster's
-forward position x_k [m] from P, the centre of mass's height h [m] and g [m/s²].
+``TP`` is the traction vector (``TRACTION_NAMES``, then ``DERIVED_NAMES``): μ (of the right wheel's floor), k_x [s/m],
+k_y [s/m], the caster's forward position x_k [m] from P, the centre of mass's height h [m],
+g [m/s²] and the left wheel's μ (the same as the right's but on a split-μ floor).
 """
 
 from __future__ import annotations
@@ -29,16 +30,36 @@ from numba import njit
 
 from ddmr.kernel.jit import kernel_function
 from ddmr.kernel.model.parameters import A, D, I, I_W, M, M_C, R
+from ddmr.kernel.actuators import stage_torques
+from ddmr.kernel.model.dynamics import sincos_shift
 from ddmr.kernel.plant import rk4_step
 
 __all__ = ["TRACTION_NAMES", "N_TRACTION", "N_Z", "contact_force", "normal_loads",
-           "traction_rates", "traction_step", "traction_run", "ideal_run", "initial_traction",
-           "ground_forces"]
+           "traction_rates", "traction_increments", "traction_step", "body_channels",
+           "TRACTION_CHANNELS", "traction_run", "ideal_run", "initial_traction",
+           "ground_forces", "consistent_loads", "traction_constants", "DERIVED_NAMES"]
 
-TRACTION_NAMES = ("mu", "k_x", "k_y", "caster_x", "com_height", "g")
-N_TRACTION = 6
+TRACTION_NAMES = ("mu", "k_x", "k_y", "caster_x", "com_height", "g", "mu_left")
+# constants of the robot and the table, so that an RK4 stage divides once (``traction_constants``)
+DERIVED_NAMES = ("inv_m", "c_g", "m_det", "i_det", "mc_det", "inv_iw", "h_2d", "weight", "x_kc")
+N_TRACTION = len(TRACTION_NAMES) + len(DERIVED_NAMES)
 N_Z = 10
-MU, K_X, K_Y, CASTER_X, COM_HEIGHT, G = range(6)
+(MU, K_X, K_Y, CASTER_X, COM_HEIGHT, G, MU_L, INV_M, C_G, M_DET, I_DET, MC_DET, INV_IW, H_2D,
+ WEIGHT, X_KC) = range(N_TRACTION)
+
+
+def traction_constants(P: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """The kernel's traction vector TP: the table's ``base`` (``TRACTION_NAMES``, from
+    ``ddmr.config.traction.traction_vector``) and what follows from it and the plant's P:
+    1/m, c_g = m_c a/m [m], m/Δ, I/Δ, m_c a/Δ with Δ = m I − (m_c a)², 1/I_w, h/(2D), the
+    weight m g [N] and x_k − c_g [m]."""
+    m, mc = P[M], P[M_C] * P[A]
+    det = m * P[I] - mc * mc
+    c_g = mc / m
+    derived = (1.0 / m, c_g, m / det, P[I] / det, mc / det, 1.0 / P[I_W],
+               0.5 * base[COM_HEIGHT] / P[D], m * base[G], base[CASTER_X] - c_g)
+    return np.concatenate([np.asarray(base[:len(TRACTION_NAMES)], dtype=np.float64),
+                           np.array(derived, dtype=np.float64)])
 
 
 @kernel_function
@@ -48,10 +69,10 @@ def contact_force(n_z, mu, k_x, k_y, s_x, s_y):
     μ n_z where it would leave it. Antiparallel to s (k_x = k_y) or within 90° of −s: F·s ≤ 0."""
     f_x = -n_z * k_x * s_x
     f_y = -n_z * k_y * s_y
-    size = math.sqrt(f_x * f_x + f_y * f_y)
+    size2 = f_x * f_x + f_y * f_y
     bound = mu * n_z
-    if size > bound:
-        scale = bound / size
+    if size2 > bound * bound:  # sliding (the square root only then)
+        scale = bound / math.sqrt(size2)
         f_x *= scale
         f_y *= scale
     return f_x, f_y
@@ -72,43 +93,102 @@ def normal_loads(P, TP, a_x, a_y):
 
 
 @kernel_function
-def _forces(P, TP, n_r, n_l, u, w, om, wr, wl):
-    r, d = P[R], P[D]
-    f_xr, f_yr = contact_force(n_r, TP[MU], TP[K_X], TP[K_Y], u + om * d - r * wr, w)
-    f_xl, f_yl = contact_force(n_l, TP[MU], TP[K_X], TP[K_Y], u - om * d - r * wl, w)
-    return f_xr, f_yr, f_xl, f_yl
+def consistent_loads(P, TP, g_rx, g_ry, g_lx, g_ly):
+    """(N_r, N_l, N_k) [N] consistent with the forces they cause: each wheel's force is its
+    load times its force per unit load g_i = (g_ix, g_iy) (the law is proportional to the load,
+    on and inside the circle), so the acceleration a = Σ N_i g_i / m is linear in the loads
+    and ``normal_loads``' balances become two linear equations in S = N_r + N_l and
+    Δ = N_r − N_l:
+        (x_k − h (g_rx + g_lx)/2) S − h (g_rx − g_lx)/2 · Δ = m g (x_k − c_g),
+        −h (g_ry + g_ly)/(2D) · S + (1 − h (g_ry − g_ly)/(2D)) Δ = 0.
+    Where they put a load below 0 (the caster or a wheel lifting), it is clamped at 0 and the
+    rest carries the weight; where they have no solution of the static loads' sign (a friction
+    that could tip the robot over, μ h beyond |x_k| or D), the static loads hold. x_k < 0 is a
+    caster behind the axle (a centre of mass behind it too)."""
+    half_h, x_k, weight = 0.5 * TP[COM_HEIGHT], TP[CASTER_X], TP[WEIGHT]
+    a11 = x_k - half_h * (g_rx + g_lx)
+    a12 = half_h * (g_rx - g_lx)
+    a21 = TP[H_2D] * (g_ry + g_ly)
+    a22 = 1.0 - TP[H_2D] * (g_ry - g_ly)
+    det = a11 * a22 - a12 * a21
+    if not (det * x_k > 0.0 and a22 > 0.0):  # static: det = x_k
+        return normal_loads(P, TP, 0.0, 0.0)
+    scale = weight * TP[X_KC] / det
+    total = scale * a22
+    diff = scale * a21
+    if not 0.0 <= total <= weight:  # the caster or both wheels lift
+        total = min(max(total, 0.0), weight)
+        diff = a21 * total / a22
+    diff = min(max(diff, -total), total)  # a wheel lifts
+    return 0.5 * (total + diff), 0.5 * (total - diff), weight - total
 
 
 @kernel_function
 def ground_forces(P, TP, u, w, om, wr, wl):
-    """(F_xr, F_yr, F_xl, F_yl, N_r, N_l, N_k) [N]: the contact forces with the loads of the
-    acceleration they cause (one fixed-point pass from the static loads)."""
-    n_r, n_l, n_k = normal_loads(P, TP, 0.0, 0.0)
-    f = _forces(P, TP, n_r, n_l, u, w, om, wr, wl)
-    m = P[M]
-    n_r, n_l, n_k = normal_loads(P, TP, (f[0] + f[2]) / m, (f[1] + f[3]) / m)
-    f_xr, f_yr, f_xl, f_yl = _forces(P, TP, n_r, n_l, u, w, om, wr, wl)
-    return f_xr, f_yr, f_xl, f_yl, n_r, n_l, n_k
+    """(F_xr, F_yr, F_xl, F_yl, N_r, N_l, N_k) [N]: the contact forces of the slip velocities
+    with the loads they cause (``consistent_loads``)."""
+    r, d = P[R], P[D]
+    g_rx, g_ry = contact_force(1.0, TP[MU], TP[K_X], TP[K_Y], u + om * d - r * wr, w)
+    g_lx, g_ly = contact_force(1.0, TP[MU_L], TP[K_X], TP[K_Y], u - om * d - r * wl, w)
+    n_r, n_l, n_k = consistent_loads(P, TP, g_rx, g_ry, g_lx, g_ly)
+    return n_r * g_rx, n_r * g_ry, n_l * g_lx, n_l * g_ly, n_r, n_l, n_k
 
 
 @kernel_function
-def traction_rates(P, TP, theta, u, w, om, wr, wl, tau_r, tau_l):
-    """(ẋ, ẏ, θ̇, u̇, ẇ, ω̇, φ̈_r, φ̈_l) at a state (module docstring)."""
+def traction_rates(P, TP, c, s, u, w, om, wr, wl, tau_r, tau_l, rho_r, rho_l):
+    """(ẋ, ẏ, θ̇, u̇, ẇ, ω̇, φ̈_r, φ̈_l) at a state with heading trig c, s = cos θ, sin θ
+    (module docstring); ρ_r, ρ_l [rad/s²] are matched terms added to the wheel accelerations, as
+    in the ideal plant."""
     f_xr, f_yr, f_xl, f_yl, _, _, _ = ground_forces(P, TP, u, w, om, wr, wl)
-    m, inertia, r = P[M], P[I], P[R]
-    mc = P[M_C] * P[A]
-    c_g = mc / m
-    f_y = f_yr + f_yl
-    m_z = P[D] * (f_xr - f_xl)
-    u_dot = (f_xr + f_xl) / m + om * w + c_g * om * om
-    b1 = f_y - m * u * om
-    b2 = m_z - mc * u * om
-    det = m * inertia - mc * mc
-    w_dot = (inertia * b1 - mc * b2) / det
-    om_dot = (m * b2 - mc * b1) / det
-    c, s = math.cos(theta), math.sin(theta)
+    m, r, c_g = P[M], P[R], TP[C_G]
+    u_om = u * om
+    b1 = f_yr + f_yl - m * u_om  # the sideways force and the moment about P, less the
+    b2 = P[D] * (f_xr - f_xl) - m * c_g * u_om  # body's own u ω terms
+    u_dot = (f_xr + f_xl) * TP[INV_M] + om * w + c_g * om * om
+    w_dot = TP[I_DET] * b1 - TP[MC_DET] * b2
+    om_dot = TP[M_DET] * b2 - TP[MC_DET] * b1
     return (u * c - w * s, u * s + w * c, om, u_dot, w_dot, om_dot,
-            (tau_r - r * f_xr) / P[I_W], (tau_l - r * f_xl) / P[I_W])
+            (tau_r - r * f_xr) * TP[INV_IW] + rho_r, (tau_l - r * f_xl) * TP[INV_IW] + rho_l)
+
+
+@kernel_function
+def traction_increments(P, TP, c1, s1, Z, tau_r, tau_l, rho, h, drive=None):
+    """One classical RK4 step of length h [s] from the state Z (N_Z values; heading trig c1,
+    s1) under held torques τ [N m], with the matched terms rho = (ρ_r, ρ_l at t, at t + h/2, at
+    t + h) [rad/s²]; with a ``drive`` (``ddmr.kernel.actuators``) the motors make the torques at
+    each stage, as in ``ddmr.kernel.plant.rk4_increments``. The stages' heading trig comes by
+    angle addition (``sincos_shift``). Returns (the new Z as N_Z values, cos θ′, sin θ′, i_r′,
+    i_l′ [A])."""
+    half = 0.5 * h
+    wr, wl = Z[5], Z[6]
+    q_r, q_l, _, _ = stage_torques(drive, tau_r, tau_l, wr, wl, 0.0, 0.0, 0, h)
+    k1 = traction_rates(P, TP, c1, s1, Z[7], Z[8], Z[9], wr, wl, q_r, q_l, rho[0], rho[1])
+    c, s = sincos_shift(c1, s1, half * k1[2])
+    z2 = _advance(Z, k1, half)
+    q_r, q_l, _, _ = stage_torques(drive, tau_r, tau_l, wr, wl, k1[6], k1[7], 1, h)
+    k2 = traction_rates(P, TP, c, s, z2[7], z2[8], z2[9], z2[5], z2[6], q_r, q_l, rho[2], rho[3])
+    c, s = sincos_shift(c1, s1, half * k2[2])
+    z3 = _advance(Z, k2, half)
+    q_r, q_l, _, _ = stage_torques(drive, tau_r, tau_l, wr, wl, k2[6], k2[7], 2, h)
+    k3 = traction_rates(P, TP, c, s, z3[7], z3[8], z3[9], z3[5], z3[6], q_r, q_l, rho[2], rho[3])
+    c, s = sincos_shift(c1, s1, h * k3[2])
+    z4 = _advance(Z, k3, h)
+    q_r, q_l, _, _ = stage_torques(drive, tau_r, tau_l, wr, wl, k3[6], k3[7], 3, h)
+    k4 = traction_rates(P, TP, c, s, z4[7], z4[8], z4[9], z4[5], z4[6], q_r, q_l, rho[4], rho[5])
+    sixth = h / 6.0
+    k = (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0], k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1],
+         k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2], k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3],
+         k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4], k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5],
+         k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6], k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7])
+    d_wr, d_wl = sixth * k[6], sixth * k[7]
+    _, _, i_r, i_l = stage_torques(drive, tau_r, tau_l, wr, wl, d_wr / h, d_wl / h, 4, h)
+    wr_sum = wr + 2.0 * z2[5] + 2.0 * z3[5] + z4[5]
+    wl_sum = wl + 2.0 * z2[6] + 2.0 * z3[6] + z4[6]
+    d_theta = sixth * k[2]
+    c_next, s_next = sincos_shift(c1, s1, d_theta)
+    return ((Z[0] + sixth * k[0], Z[1] + sixth * k[1], Z[2] + d_theta, Z[3] + sixth * wr_sum,
+             Z[4] + sixth * wl_sum, wr + d_wr, wl + d_wl, Z[7] + sixth * k[3],
+             Z[8] + sixth * k[4], Z[9] + sixth * k[5]), c_next, s_next, i_r, i_l)
 
 
 @kernel_function
@@ -119,31 +199,34 @@ def _advance(Z, k, h):
             Z[8] + h * k[4], Z[9] + h * k[5])
 
 
-@kernel_function
-def _rates_at(P, TP, Z, tau_r, tau_l):
-    return traction_rates(P, TP, Z[2], Z[7], Z[8], Z[9], Z[5], Z[6], tau_r, tau_l)
+_NO_RHO = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @kernel_function
-def traction_step(P, TP, Z, tau_r, tau_l, h):
-    """One classical RK4 step of length h [s] of Z under held torques; returns the new Z."""
-    k1 = _rates_at(P, TP, Z, tau_r, tau_l)
-    z2 = _advance(Z, k1, 0.5 * h)
-    k2 = _rates_at(P, TP, z2, tau_r, tau_l)
-    z3 = _advance(Z, k2, 0.5 * h)
-    k3 = _rates_at(P, TP, z3, tau_r, tau_l)
-    z4 = _advance(Z, k3, h)
-    k4 = _rates_at(P, TP, z4, tau_r, tau_l)
-    sixth = h / 6.0
-    k = (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0], k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1],
-         k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2], k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3],
-         k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4], k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5],
-         k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6], k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7])
-    wr = Z[5] + 2.0 * z2[5] + 2.0 * z3[5] + z4[5]
-    wl = Z[6] + 2.0 * z2[6] + 2.0 * z3[6] + z4[6]
-    return (Z[0] + sixth * k[0], Z[1] + sixth * k[1], Z[2] + sixth * k[2], Z[3] + sixth * wr,
-            Z[4] + sixth * wl, Z[5] + sixth * k[6], Z[6] + sixth * k[7], Z[7] + sixth * k[3],
-            Z[8] + sixth * k[4], Z[9] + sixth * k[5])
+def traction_step(P, TP, Z, c, s, tau_r, tau_l, h):
+    """One RK4 step of length h [s] of Z (heading trig c, s) under held torques and no matched
+    term; returns (the new Z, cos θ′, sin θ′)."""
+    Z_next, c_next, s_next, _, _ = traction_increments(P, TP, c, s, Z, tau_r, tau_l, _NO_RHO, h)
+    return Z_next, c_next, s_next
+
+
+@kernel_function
+def body_channels(P, TP, X, u, w, om):
+    """The traction report at a sample (``TRACTION_CHANNELS``): u, w [m/s], ω [rad/s], the
+    wheels' longitudinal slip velocities r φ̇_i − (u ± ω D) [m/s] (> 0: spinning, < 0:
+    skidding) and 1.0 when either wheel slides (its linear law beyond the friction circle:
+    |(k_x s_x, k_y s_y)| > μ, whatever its load), else 0.0."""
+    r, d = P[R], P[D]
+    s_r = u + om * d - r * X[5]
+    s_l = u - om * d - r * X[6]
+    lat = (TP[K_Y] * w) ** 2
+    sliding = ((TP[K_X] * s_r) ** 2 + lat > TP[MU] ** 2
+               or (TP[K_X] * s_l) ** 2 + lat > TP[MU_L] ** 2)
+    return u, w, om, -s_r, -s_l, 1.0 if sliding else 0.0
+
+
+TRACTION_CHANNELS = (("u", "m/s"), ("w", "m/s"), ("omega_body", "rad/s"), ("slip_r", "m/s"),
+                     ("slip_l", "m/s"), ("slipping", "1"))
 
 
 def initial_traction(P: np.ndarray, X0: np.ndarray) -> np.ndarray:
@@ -163,9 +246,10 @@ def traction_run(P, TP, Z0, tau, T, substeps):
     out[0] = Z0
     h = T / substeps
     Z = (Z0[0], Z0[1], Z0[2], Z0[3], Z0[4], Z0[5], Z0[6], Z0[7], Z0[8], Z0[9])
+    c, s = math.cos(Z0[2]), math.sin(Z0[2])
     for k in range(n):
         for _ in range(substeps):
-            Z = traction_step(P, TP, Z, tau[k, 0], tau[k, 1], h)
+            Z, c, s = traction_step(P, TP, Z, c, s, tau[k, 0], tau[k, 1], h)
         for j in range(N_Z):
             out[k + 1, j] = Z[j]
     return out

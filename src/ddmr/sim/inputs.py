@@ -21,9 +21,11 @@ from ddmr.config.laws import kernel_gains
 from ddmr.config.params import RobotParams
 from ddmr.config.saturation import limits_vector
 from ddmr.config.sensing import ESTIMATORS, fix_lag, sensing_vector
+from ddmr.config.traction import traction_vector
 from ddmr.config.schema import CascadeController, OpenLoopController, Scenario
 from ddmr.errors import ScenarioError
 from ddmr.kernel import assemble
+from ddmr.kernel.traction import traction_constants
 from ddmr.kernel.laws.declaration import InnerLaw, OuterLaw
 from ddmr.config.references import kernel_kind
 from ddmr.sim.disturbances import external_torque_samples, matched_vector
@@ -48,7 +50,8 @@ class RunInputs:
     which each period's torques take over, (0,) without jitter (``ddmr.sim.timing``); sensing:
     0 none, 1 odometry, 2 EKF (its constants last in ``cascade``), fix_lag: the fix's latency
     [control periods], sense: the sensors' draws (n_steps + 1, 7), (0, 7) without
-    (``ddmr.sim.sensing``).
+    (``ddmr.sim.sensing``); traction: whether the wheels may slip (the traction vector last in
+    ``cascade``, docs/traction.md; ``substeps`` then counts the contact's RK4 steps).
     """
 
     outer: OuterLaw
@@ -76,6 +79,7 @@ class RunInputs:
     sensing: int = 0
     fix_lag: int = 0
     sense: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    traction: bool = False
 
     @property
     def jittered(self) -> bool:
@@ -93,7 +97,8 @@ class RunInputs:
                                     lanes=lanes, actuators=self.actuators,
                                     analytic=self.analytic, limits=self.limits,
                                     delay=self.delay, jitter=self.jittered,
-                                    sensing=self.sensing, fix_lag=self.fix_lag)
+                                    sensing=self.sensing, fix_lag=self.fix_lag,
+                                    traction=self.traction)
 
     def compile_estimate(self, lanes: int = 1) -> float | None:
         """About how long a first call of this run's loop compiles [s], None when compiled."""
@@ -101,7 +106,8 @@ class RunInputs:
                                         lanes=lanes, actuators=self.actuators,
                                         analytic=self.analytic, limits=self.limits,
                                         delay=self.delay, jitter=self.jittered,
-                                        sensing=self.sensing, fix_lag=self.fix_lag)
+                                        sensing=self.sensing, fix_lag=self.fix_lag,
+                                    traction=self.traction)
 
     @property
     def controller_name(self) -> str:
@@ -111,7 +117,7 @@ class RunInputs:
     @cached_property
     def composition_key(self) -> tuple:
         return (id(self.outer), id(self.inner), self.open_loop, self.actuators, self.analytic,
-                self.limits, self.delay, self.jittered, self.sensing, self.fix_lag)
+                self.limits, self.delay, self.jittered, self.sensing, self.fix_lag, self.traction)
 
     @cached_property
     def shared_key(self) -> tuple:
@@ -174,9 +180,11 @@ def build_inputs(scenario: Scenario, seed: int | np.random.SeedSequence | None =
         open_loop = True
     robot, model = scenario.robot, scenario.controller_model
     act = scenario.actuators
+    sim = scenario.sim
+    traction = scenario.traction  # its contact takes traction.substeps RK4 steps per plant step
+    substeps = int(sim.substeps) * (1 if traction is None else traction.substeps)
     if act is not None:  # the rotor's inertia, reflected through the gearbox, spins with the wheel
-        sim = scenario.sim
-        cascade = np.concatenate([cascade, motor_vector(act, sim.control_period, sim.substeps)])
+        cascade = np.concatenate([cascade, motor_vector(act, sim.control_period, substeps)])
         robot, model = with_rotor(robot, act), with_rotor(model, act)
     limited = _limited(scenario)
     if limited:
@@ -185,23 +193,25 @@ def build_inputs(scenario: Scenario, seed: int | np.random.SeedSequence | None =
     sensing = scenario.sensing
     if sensing is not None:
         cascade = np.concatenate([cascade, sensing_vector(sensing, scenario.sim.control_period)])
+    if traction is not None:
+        cascade = np.concatenate([cascade, traction_constants(robot.as_array(),
+                                                              traction_vector(traction))])
     ref = scenario.reference
     ext = scenario.disturbance.external
     matched = scenario.disturbance.matched
-    sim = scenario.sim
     seed = scenario.seed if seed is None else seed
     samples = external_torque_samples(ext.variance, ext.mean, ext.hold_time, sim.t_final, seed)
     return RunInputs(
         outer=outer, inner=inner, open_loop=open_loop, P=robot.as_array(), Pn=model.as_array(),
         X0=np.array(scenario.initial.as_tuple(), dtype=np.float64), outer_gains=og,
         inner_gains=ig, cascade=cascade, T=float(scenario.sim.control_period),
-        substeps=int(scenario.sim.substeps), n_steps=int(scenario.sim.n_steps),
+        substeps=substeps, n_steps=int(scenario.sim.n_steps),
         ref_kind=kernel_kind(ref), refp=np.asarray(ref.as_vector(), dtype=np.float64),
         matched=matched_vector(matched.amplitude, matched.frequency), ext_samples=samples,
         ext_cfg=np.array([ext.hold_time, ext.t_on_right, ext.t_on_left]), schedule=schedule,
         actuators=act is not None, limits=limited, delay=int(sim.delay),
-        jitter=jitter_substeps(sim.jitter, sim.control_period, sim.substeps, sim.n_steps + 1,
-                               seed),
+        jitter=jitter_substeps(sim.jitter, sim.control_period, substeps, sim.n_steps + 1, seed),
         sensing=0 if sensing is None else 1 + ESTIMATORS.index(sensing.estimator),
         fix_lag=fix_lag(None if sensing is None else sensing.fix, sim.control_period),
-        sense=sensing_draws(sensing, sim.control_period, sim.n_steps + 1, seed))
+        sense=sensing_draws(sensing, sim.control_period, sim.n_steps + 1, seed),
+        traction=traction is not None)

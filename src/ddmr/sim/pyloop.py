@@ -4,7 +4,8 @@
 The same steps as ``ddmr.kernel.loop``, with the kernel's own functions: every control period T
 the reference (``tracking_reference``) and, every ``period`` of the MPC, a new solve, its torque
 held in between; the torque limit; with ``[actuators]`` the drivers (``drive_sample``); the
-external torque and ρ(t); the plant by ``substeps`` RK4 steps (``rk4_increments``). It records
+external torque and ρ(t); the plant by ``substeps`` RK4 steps (``rk4_increments``, or with
+``[traction]`` ``traction_increments`` on the state with the body's velocities). It records
 every sample. A NaN, an Inf, a torque beyond 1e6 N m or a state beyond 1e10 stops the run.
 """
 
@@ -16,11 +17,13 @@ import numpy as np
 
 from ddmr.config.actuators import motor_vector
 from ddmr.config.schema import Scenario
+from ddmr.config.traction import traction_vector
 from ddmr.kernel.actuators import DRIVE_CHANNELS, drive_sample
 from ddmr.kernel.checks import first_bad, signal_value
 from ddmr.kernel.disturbances import external_torque, matched_term
 from ddmr.kernel.plant import rk4_increments
 from ddmr.kernel.references import REFERENCE_KINDS, tracking_reference
+from ddmr.kernel.traction import initial_traction, traction_constants, traction_increments
 from ddmr.sim.disturbances import external_torque_samples, matched_vector
 from ddmr.sim.inputs import with_rotor
 from ddmr.sim.mpc import MPCLimits, MPCSolver
@@ -63,7 +66,8 @@ def simulate_mpc(scenario: Scenario, seed=None) -> SimResult:
     """One run of ``scenario``, whose controller is an ``MPCController`` (``seed``: an int or
     ``SeedSequence`` in place of the scenario's, for the external torque)."""
     sim, act, ctrl = scenario.sim, scenario.actuators, scenario.controller
-    T, substeps, n_steps = sim.control_period, sim.substeps, sim.n_steps
+    T, n_steps, tr = sim.control_period, sim.n_steps, scenario.traction
+    substeps = sim.substeps * (1 if tr is None else tr.substeps)
     every = int(round(ctrl.period / T))  # a whole multiple: the scenario checked it
     plant = with_rotor(scenario.robot, act)
     model = with_rotor(scenario.controller_model, act)
@@ -80,6 +84,9 @@ def simulate_mpc(scenario: Scenario, seed=None) -> SimResult:
     M = tuple(motor_vector(act, T, substeps)) if act is not None else None
     names = MPC_CHANNELS + (DRIVE_CHANNELS if act is not None else ())
     X = np.array(scenario.initial.as_tuple(), dtype=np.float64)
+    TP = None if tr is None else traction_constants(P, traction_vector(tr))
+    if TP is not None:  # the state gains the body's velocities u, w, ω
+        X = initial_traction(P, X)
     rows = n_steps + 1
     states, taus = np.full((rows, 7), np.nan), np.full((rows, 2), np.nan)
     exts, chans = np.full((rows, 2), np.nan), np.full((rows, len(names)), np.nan)
@@ -105,18 +112,18 @@ def simulate_mpc(scenario: Scenario, seed=None) -> SimResult:
             channels, _ = drive_sample(M, tau[0], tau[1], X[5], X[6], cur[0], cur[1])
             drive_row = channels
             drive = (M, channels[0], channels[1], cur[0], cur[1], e[0], e[1])
-        states[k], taus[k], exts[k] = X, tau, e
+        states[k], taus[k], exts[k] = X[:7], tau, e
         chans[k] = ref + held + solved + tuple(drive_row)
         # the kernel's divergence check, without the channels (NaN between solves by design)
-        bad = first_bad(tuple(X), tau[0], tau[1], e[0], e[1], ())
+        bad = first_bad(tuple(X[:7]), tau[0], tau[1], e[0], e[1], ())
         if bad >= 0:
-            value = signal_value(tuple(X), tau[0], tau[1], e[0], e[1], (), bad)
+            value = signal_value(tuple(X[:7]), tau[0], tau[1], e[0], e[1], (), bad)
             divergence = Divergence(signal=checked_signals(())[bad], time=t, value=float(value))
             rows = k + 1
             break
         if k == n_steps:
             break
-        X, cur = _plant_period(P, X, tau, e, matched, t, h, substeps, drive, cur)
+        X, cur = _plant_period(P, X, tau, e, matched, t, h, substeps, drive, cur, TP)
     t_axis = np.arange(rows) * T
     return SimResult(scenario=scenario, t=t_axis, states=states[:rows], tau=taus[:rows],
                      tau_ext=exts[:rows], reports=chans[:rows],
@@ -125,8 +132,9 @@ def simulate_mpc(scenario: Scenario, seed=None) -> SimResult:
                      every=1, samples=rows)
 
 
-def _plant_period(P, X, tau, e, matched, t, h, substeps, drive, cur):
-    """The plant over one control period: ``substeps`` RK4 steps under the held torques."""
+def _plant_period(P, X, tau, e, matched, t, h, substeps, drive, cur, TP=None):
+    """The plant over one control period: ``substeps`` RK4 steps under the held torques (with
+    a traction vector TP, of the slipping plant)."""
     X = X.copy()
     for j in range(substeps):
         tj = t + j * h
@@ -135,6 +143,12 @@ def _plant_period(P, X, tau, e, matched, t, h, substeps, drive, cur):
                matched_term(matched, 0, tj + h), matched_term(matched, 1, tj + h))
         if drive is not None:
             drive = drive[:3] + cur + drive[5:]
+        if TP is not None:
+            Z, _, _, i_r, i_l = traction_increments(P, TP, math.cos(X[2]), math.sin(X[2]),
+                                                    tuple(X), tau[0] + e[0], tau[1] + e[1],
+                                                    rho, h, drive)
+            X, cur = np.array(Z), (i_r, i_l)
+            continue
         inc = rk4_increments(P, math.cos(X[2]), math.sin(X[2]), X[5], X[6],
                              tau[0] + e[0], tau[1] + e[1], *rho, h, False, drive)
         X[:7] += np.asarray(inc[:7])

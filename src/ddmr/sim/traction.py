@@ -27,7 +27,8 @@ def traction_states(robot: RobotParams, traction: Traction, tau: np.ndarray, T: 
     period T [s] in ``substeps`` × ``traction.substeps`` RK4 steps."""
     P = robot.as_array()
     x0 = np.zeros(7) if X0 is None else np.asarray(X0, dtype=np.float64)
-    return kernel.traction_run(P, traction_vector(traction), kernel.initial_traction(P, x0),
+    TP = kernel.traction_constants(P, traction_vector(traction))
+    return kernel.traction_run(P, TP, kernel.initial_traction(P, x0),
                                np.ascontiguousarray(tau, dtype=np.float64), float(T),
                                int(substeps) * traction.substeps)
 

@@ -156,10 +156,11 @@ def thesis_scenarios() -> list[Scenario]:
 def realistic_scenarios() -> list[Scenario]:
     """``ddmr compare realistic``'s scenarios: each real robot preset on the thesis circle, a
     figure-eight and a line scaled to it, and the circle with Table 5.4's disturbances scaled
-    (``ddmr.config.robot_scenarios``; 12 scenarios)."""
-    from ddmr.config.robot_scenarios import KINDS, REAL_PRESETS, scenario_name
+    (``ddmr.config.robot_scenarios``; 12 scenarios), and the circle on a slippery and on a
+    split-μ floor for the TurtleBots (4 scenarios, docs/traction.md)."""
+    from ddmr.config.robot_scenarios import all_names
 
-    return [load_scenario(scenario_name(p, k)) for p in REAL_PRESETS for k in KINDS]
+    return [load_scenario(name) for name in all_names()]
 
 
 def resolve_scenario(source: Scenario | str, overrides: Sequence[str] = ()) -> Scenario:

@@ -22,6 +22,7 @@ from ddmr.studies.reproduce.figures import DPI, render_figures
 from ddmr.studies.reproduce.robots import robot_rows, robot_table_html, table_html
 from ddmr.studies.reproduce.navigation_rows import NAV_COLUMNS, NAV_LABELS, navigation_rows
 from ddmr.studies.reproduce.sensing_rows import SENSING_COLUMNS, SENSING_LABELS, sensing_rows
+from ddmr.studies.reproduce.slip_rows import SLIP_COLUMNS, SLIP_LABELS, slip_rows
 from ddmr.studies.reproduce.sensitivity import with_sensitivity
 
 __all__ = ["Reproduction", "reproduce_thesis"]
@@ -62,7 +63,7 @@ def _provenance(command: str, start: float) -> Provenance:
 
 def _write_files(out: Path, figures: list[FigureEntry], comparisons: list[FigureEntry],
                  claims: list[Claim], prov: Provenance, robots: list[dict],
-                 sensing: list[dict], navigation: list[dict]) -> list[Path]:
+                 sensing: list[dict], navigation: list[dict], slip: list[dict]) -> list[Path]:
     """Write every figure's PNG, ``claims.json`` and ``report.html`` into ``out``."""
     files = []
     for entry in figures + comparisons:
@@ -76,10 +77,12 @@ def _write_files(out: Path, figures: list[FigureEntry], comparisons: list[Figure
                          sensing_html=table_html(sensing, SENSING_LABELS, SENSING_COLUMNS,
                                                  html.escape),
                          navigation_html=table_html(navigation, NAV_LABELS, NAV_COLUMNS,
-                                                    html.escape))
+                                                    html.escape),
+                         slip_html=table_html(slip, SLIP_LABELS, SLIP_COLUMNS, html.escape))
     _write_bytes(out / "report.html", page.encode("utf-8"))
     robots_json = json.dumps(jsonable({"rows": robots, "sensing": sensing,
-                                       "navigation": navigation}), indent=2, allow_nan=False)
+                                       "navigation": navigation, "slip": slip}), indent=2,
+                             allow_nan=False)
     _write_bytes(out / "robots.json", robots_json.encode("utf-8"))
     return files + [out / "claims.json", out / "robots.json", out / "report.html"]
 
@@ -110,10 +113,12 @@ def reproduce_thesis(out_dir: str | Path, *, dpi: int = DPI,
         sensing = sensing_rows()
         report("the thesis cascade on planned references")
         navigation = navigation_rows()
+        report("the thesis cascade and baselines when the wheels slip")
+        slip = slip_rows()
         report("rendering the figures")
         figures, comparisons = render_figures(runs, dpi=dpi)
         report("writing the report")
         prov = _provenance(command, start)
         files = _write_files(out, figures, comparisons, claims, prov, robots, sensing,
-                             navigation)
+                             navigation, slip)
     return Reproduction(out, runs, claims, figures, comparisons, prov, files, robots)
