@@ -1,6 +1,6 @@
 """Processor-in-the-loop: the float library cross-compiled for a Cortex-M4F, warning-free,
 without a double-precision soft-float call, run under QEMU's STM32F405 board model on a
-recorded input sequence, agrees with the host's float build; and its cost per control step
+recorded input sequence, computes the host float build's bits; and its cost per control step
 (docs/codegen.md). Without the cross toolchain or QEMU these tests skip, except in CI (the
 environment variable CI set), where they fail: .ci/run installs both."""
 
@@ -50,32 +50,33 @@ def _values(lines: list[str]) -> np.ndarray:
                       for j, x in enumerate(line.split()) if j not in (2, 3)] for line in lines])
 
 
-def test_the_library_is_small_links_libm_and_calls_no_soft_double(built):
+def test_the_library_is_small_calls_no_soft_double_and_no_libm_elementary_function(built):
     fw, _, _, _ = built
     assert fw.soft_double == ()
+    assert fw.fused == ()  # no fused multiply-add: -std=c99 is -ffp-contract=off
     assert fw.library_sizes["data"] == 0 and fw.library_sizes["bss"] == 0  # no mutable global
     assert 1000 < fw.library_sizes["text"] < 8192, fw.library_sizes
-    assert {"expf", "powf", "logf", "tanhf", "cosf", "sinf"} <= set(fw.libm_functions)
+    # the float build's exp, log, pow, sin, cos, tanh, atan, atan2 are its own
+    # (ddmr.codegen.floatmath); what it may still take from libm rounds exactly
+    assert set(fw.libm_functions) <= {"sqrtf", "floorf", "ceilf", "truncf", "fabsf"}, \
+        fw.libm_functions
 
 
-def test_the_board_agrees_with_the_hosts_float_build(built):
+def test_the_board_computes_the_hosts_float_bits(built):
     _, board, host, _ = built
     board_lines, host_lines = board.splitlines(), host.splitlines()
     assert len(board_lines) == len(host_lines) == N_STEPS
-    assert host_lines[0] == board_lines[0]  # the first step: bit for bit
-    # guard counts and saturation flags are equal; the values within newlib's and glibc's
-    # float libm (expf, powf, … differ by ulps), compounded by the controller's memory
-    assert [b.split()[2:4] for b in board_lines] == [h.split()[2:4] for h in host_lines]
-    a, b = _values(board_lines), _values(host_lines)
-    scale = np.maximum(np.abs(b).max(axis=0), 1e-30)
-    assert (np.abs(a - b) / scale).max() <= 2e-5
+    # every output (torques, guard count, saturation, every channel) at every step
+    assert board_lines == host_lines
+    assert np.isfinite(_values(board_lines)).all()
 
 
 def test_instructions_per_step_on_the_target(built):
     fw, _, _, work = built
     counts = target.count_step_instructions(fw, work)
     assert len(counts) == N_STEPS
-    # measured 2125 (the first step), 2600-2800 after; docs/codegen.md turns it into cycles
+    # measured 1814 (the first step), at most 2415 over 1000 steps; docs/codegen.md turns it
+    # into cycles
     assert 1500 < counts[0] < counts[1] and max(counts) < 4000, (counts[:3], max(counts))
 
 

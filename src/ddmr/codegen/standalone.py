@@ -5,6 +5,7 @@ the compiled Python at chosen points; docs/codegen.md shows one."""
 
 from __future__ import annotations
 
+from ddmr.codegen.floatmath import definitions
 from ddmr.codegen.prune import prune
 from ddmr.codegen.translate import Translator
 from ddmr.codegen.values import Const, Real, Scalar, Tup, as_expr, leaves
@@ -35,6 +36,7 @@ def standalone(fn, shapes: tuple[int | None, ...], precision: str = "double",
         tr.emit(f"out[{j}] = {as_expr(value, real).expr};")
     body = "\n".join(prune(tr.lines))
     signature = ", ".join(params + ["ddmr_real *out"])
+    own = definitions(body) if real.single else ""
     return (f"#include <math.h>\n#include <stdbool.h>\n#include <stdint.h>\n"
-            f"typedef {real.precision} ddmr_real;\n"
+            f"typedef {real.precision} ddmr_real;\n{own}"
             f"void {name}({signature})\n{{\n{body}\n}}\n")

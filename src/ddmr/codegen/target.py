@@ -36,6 +36,7 @@ QEMU = "qemu-system-arm"
 TARGET_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-Os")
 FLOAT_FLAGS = ("-Wdouble-promotion", "-fsingle-precision-constant")
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror")
+_FUSED = re.compile(r"\bv(fma|fms|fnma|fnms)\.f32\b")
 _SOFT_DOUBLE = re.compile(r"\b__aeabi_(d\w+|f2d|l2d|ul2d|i2d|ui2d)\b")
 _QEMU_ARGS = ("-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "none",
               "-semihosting-config", "enable=on,target=native")
@@ -43,7 +44,8 @@ _QEMU_ARGS = ("-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial"
 
 def tools_missing() -> list[str]:
     """The cross compiler's and QEMU's executables that are not on PATH."""
-    return [tool for tool in (CROSS, QEMU, "arm-none-eabi-size", "arm-none-eabi-nm")
+    return [tool for tool in (CROSS, QEMU, "arm-none-eabi-size", "arm-none-eabi-nm",
+                              "arm-none-eabi-objdump")
             if shutil.which(tool) is None]
 
 
@@ -54,6 +56,7 @@ class Firmware:
     firmware_sizes: dict[str, int]  # of the whole firmware (harness, newlib, inputs)
     libm_functions: tuple[str, ...]  # libm's functions the firmware links
     soft_double: tuple[str, ...]  # double-precision soft-float routines the library calls
+    fused: tuple[str, ...]  # fused multiply-add instructions in the library (none: c99)
 
 
 def _run(cmd: list[str], **kwargs) -> subprocess.CompletedProcess:
@@ -98,8 +101,11 @@ def build_firmware(generated: Generated, workdir: Path, inputs, refs) -> Firmwar
     undefined = _run(["arm-none-eabi-nm", "-u", str(obj)]).stdout.split()
     libm = tuple(sorted(s for s in undefined if s in _defined(symbols) and s.endswith("f")
                         and not s.startswith("__")))
+    fused = tuple(sorted(set(_FUSED.findall(_run(["arm-none-eabi-objdump", "-d",
+                                                  str(obj)]).stdout))))
     return Firmware(elf=elf, library_sizes=_sizes(obj), firmware_sizes=_sizes(elf),
-                    libm_functions=libm, soft_double=tuple(f"__aeabi_{s}" for s in soft))
+                    libm_functions=libm, soft_double=tuple(f"__aeabi_{s}" for s in soft),
+                    fused=tuple(f"v{f}.f32" for f in fused))
 
 
 def _defined(nm_output: str) -> set[str]:

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ddmr.codegen.floatmath import OWN
 from ddmr.errors import UserError
 
 __all__ = ["PRECISIONS", "CodegenError", "Const", "Real", "Scalar", "Tup", "Value"]
@@ -75,7 +76,10 @@ class Real:
         return f"({text}{self.suffix})" if x < 0 else f"{text}{self.suffix}"
 
     def fn(self, name: str) -> str:
-        """libm's ``name`` in this precision (``expf`` for float)."""
+        """libm's ``name`` in this precision (``exp`` in double; in float ``ddmr_expf``, the
+        library's own, for the functions ``ddmr.codegen.floatmath`` has, else ``fabsf`` …)."""
+        if self.single and name in OWN:
+            return f"ddmr_{name}f"
         return name + self.suffix
 
 
