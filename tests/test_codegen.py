@@ -149,8 +149,8 @@ def test_cli_writes_the_library_and_refuses_mistakes_in_one_line(tmp_path):
     blocker.write_text("x")
     for args, message in ((("nope+pid",), "unknown controller 'nope+pid'"),
                           (("thesis", "--precision", "half"), "unknown precision 'half'"),
-                          (("thesis", "--scenario", "pioneer-3dx-circle"),
-                           "does not translate [actuators]")):
+                          (("thesis", "--scenario", "thesis-circle-ekf"),
+                           "does not translate [sensing] with the EKF")):
         done = _cli(*args, "--out", str(tmp_path / "d"))
         assert done.returncode == 2
         assert done.stderr.count("\n") == 1 and message in done.stderr, done.stderr

@@ -30,6 +30,9 @@ def _mvec_functions() -> dict:
 
 
 _MVEC: dict | None = None
+# the modules whose plain Python functions are inlined: the kernel's, and the board's stand-ins
+# for what the simulator measures itself (ddmr.codegen.board)
+_INLINED = ("ddmr.kernel", "ddmr.codegen.board")
 
 
 def call(tr, fn, args: list[Value], where: str) -> Value:
@@ -44,6 +47,8 @@ def call(tr, fn, args: list[Value], where: str) -> Value:
         return _libm(tr, fn.__name__, args, where)
     if fn is builtins.abs:
         return _libm(tr, "fabs", args, where)
+    if fn is builtins.round:
+        return _round(tr, args, where)
     if fn in (builtins.min, builtins.max):
         return _minmax(tr, fn is builtins.min, args, where)
     if fn in (builtins.int, builtins.float, builtins.bool):
@@ -51,7 +56,7 @@ def call(tr, fn, args: list[Value], where: str) -> Value:
     if fn is builtins.len and len(args) == 1 and isinstance(args[0], Tup):
         return Const(len(args[0].items))
     module = getattr(fn, "__module__", "") or ""
-    if hasattr(fn, "py_func") or (callable(fn) and module.startswith("ddmr.kernel")
+    if hasattr(fn, "py_func") or (callable(fn) and module.startswith(_INLINED)
                                   and hasattr(fn, "__code__")):
         return tr.call(fn, args)
     raise CodegenError(f"{where}: a call to {getattr(fn, '__name__', fn)!r} is not translated "
@@ -65,6 +70,16 @@ def _libm(tr, name: str, args: list[Value], where: str) -> Value:
         return Const(getattr(math, name)(*(a.value for a in args)))
     exprs = ", ".join(as_expr(a, tr.real).expr for a in args)
     return Scalar(f"{tr.real.fn(name)}({exprs})")
+
+
+def _round(tr, args: list[Value], where: str) -> Value:
+    """round(x): to the nearest integer, ties to even (Python's and numba's rule), which is C's
+    rint in the default rounding mode (exact: the same bits on every IEEE target)."""
+    if len(args) != 1 or isinstance(args[0], Tup):
+        raise CodegenError(f"{where}: round() of one number (no digits) is translated")
+    if isinstance(args[0], Const):
+        return Const(round(args[0].value))
+    return Scalar(f"{tr.real.fn('rint')}({as_expr(args[0], tr.real).expr})")
 
 
 def _each(tr, name: str, n_args: int, args: list[Value], where: str) -> Value:

@@ -45,18 +45,27 @@ def _structs(generated: Generated):
     real = ctypes.c_float if generated.precision == "float" else ctypes.c_double
     sizes = {k: max(v, 1) for k, v in generated.sizes.items()}
 
+    wheels = ([("count_r", ctypes.c_int32), ("count_l", ctypes.c_int32)]
+              + [(f, real) for f in STATE_FIELDS if not f.startswith("phi_") or "dot" in f]
+              if generated.encoders else [(f, real) for f in STATE_FIELDS])
+    currents = [("i_r", real), ("i_l", real)] if generated.actuators else []
+    drive = ([("V_r", real), ("V_l", real), ("current_limited", ctypes.c_bool),
+              ("voltage_limited", ctypes.c_bool)] if generated.actuators else [])
+
     class Inputs(ctypes.Structure):
-        _fields_ = [("t", real)] + [(f, real) for f in STATE_FIELDS]
+        _fields_ = [("t", real)] + wheels + currents
 
     class Reference(ctypes.Structure):
         _fields_ = [(f, real) for f in REFERENCE_FIELDS]
 
     class State(ctypes.Structure):
         _fields_ = [("cascade", real * sizes["cm"]), ("outer", real * sizes["om"]),
-                    ("inner", real * sizes["im"])]
+                    ("inner", real * sizes["im"])] + (
+                        [("sense", real * sizes["sm"])] if generated.sizes["sm"] else [])
 
     class Outputs(ctypes.Structure):
-        _fields_ = [("tau_r", real), ("tau_l", real), ("guard_count", ctypes.c_uint32),
+        _fields_ = [("tau_r", real), ("tau_l", real)] + drive + [
+                    ("guard_count", ctypes.c_uint32),
                     ("saturated", ctypes.c_bool),
                     ("channels", real * len(generated.channels))]
 
@@ -73,11 +82,21 @@ class HostController:
         self.state = self.State()
         self.lib.ddmr_controller_init(ctypes.byref(self.state))
 
-    def step(self, t: float, X, ref) -> tuple[float, float, np.ndarray, int, bool]:
-        """(τ_r, τ_l, channels, guard count, saturated) for state X (7) and reference ref (9)."""
-        inputs = self.Inputs(float(t), *(float(x) for x in X[:7]))
+    def step(self, t: float, X, ref, counts=(0, 0), currents=(0.0, 0.0)
+             ) -> tuple[float, float, np.ndarray, int, bool]:
+        """(τ_r, τ_l, channels, guard count, saturated) for state X (7) and reference ref (9);
+        with encoders, their counts (X's wheel angles unused), with actuators the motors'
+        currents [A] (``self.last`` holds the whole output struct)."""
+        inputs = self.Inputs(t=float(t))
+        for f, x in zip(STATE_FIELDS, X[:7]):
+            if hasattr(inputs, f):
+                setattr(inputs, f, float(x))
+        if self.generated.encoders:
+            inputs.count_r, inputs.count_l = (int(c) for c in counts)
+        if self.generated.actuators:
+            inputs.i_r, inputs.i_l = (float(i) for i in currents)
         reference = self.Reference(*(float(r) for r in ref))
-        out = self.Outputs()
+        out = self.last = self.Outputs()
         self.lib.ddmr_controller_step(ctypes.byref(self.state), ctypes.byref(inputs),
                                       ctypes.byref(reference), ctypes.byref(out))
         return (out.tau_r, out.tau_l, np.array(out.channels[:]), int(out.guard_count),

@@ -15,9 +15,53 @@ def _guard(name: str) -> str:
     return "".join(ch if ch.isalnum() else "_" for ch in name.upper())
 
 
-def _header(real, controller, scenario, sizes, channels, reference, T) -> str:
+def _inputs_struct(board) -> str:
+    counts = board["encoders"]
+    if counts:
+        wheels = f"""    int32_t count_r, count_l;        /* encoder counts, {counts} per wheel revolution */
+    /* The pose and the wheel speeds are read at the first step only (the start, which the
+       odometry integrates from), then the pose again for the estimation-error channels only
+       (est_error_pos, est_error_theta: against a true pose where the board has one). The
+       controller sees the odometry's pose and the counts' angles and speeds. */
+    ddmr_real x, y;      /* axle centre [m] */
+    ddmr_real theta;     /* heading [rad] */
+    ddmr_real phi_r_dot, phi_l_dot;  /* wheel speeds at the start [rad/s] */
+"""
+    else:
+        wheels = """    ddmr_real x, y;      /* axle centre [m] */
+    ddmr_real theta;     /* heading [rad] */
+    ddmr_real phi_r, phi_l;          /* wheel angles [rad] */
+    ddmr_real phi_r_dot, phi_l_dot;  /* wheel speeds [rad/s] */
+"""
+    if board["actuators"]:
+        read = ("read: the motors have an inductance" if board["inductance"] else
+                "not read: the motors have no inductance, the current is quasi-static")
+        wheels += f"    ddmr_real i_r, i_l;  /* armature currents [A], for the i_r, i_l channels ({read}) */\n"
+    what = ("time, the encoders' counts and the start" if counts else
+            "time, pose estimate, wheel angles and speeds")
+    return (f"/* What the robot measures at the sample time: {what}. */\n"
+            f"typedef struct {{\n    ddmr_real t;         /* [s] */\n{wheels}}} ddmr_inputs;\n")
+
+
+def _outputs_struct(board) -> str:
+    drive = ("""    ddmr_real V_r, V_l;         /* the drivers' voltages [V] for these torques */
+    bool current_limited;       /* the driver's current limit cut a wheel's torque */
+    bool voltage_limited;       /* the supply voltage cut a wheel's voltage */
+""" if board["actuators"] else "")
+    return f"""typedef struct {{
+    ddmr_real tau_r, tau_l;     /* wheel torques [N m], within the torque limit */
+{drive}    uint32_t guard_count;       /* uses of the guard floor so far */
+    bool saturated;             /* a torque command was beyond the torque limit */
+    ddmr_real channels[DDMR_N_CHANNELS];  /* as the simulator records them */
+}} ddmr_outputs;
+"""
+
+
+def _header(real, controller, scenario, sizes, channels, reference, T, board) -> str:
     n = {k: max(v, 1) for k, v in sizes.items()}  # C has no empty arrays
     enum = "\n".join(f"    DDMR_CH_{_guard(c)} = {j}," for j, c in enumerate(channels))
+    sense = (f"    ddmr_real sense[{sizes['sm']}];    /* encoders and odometry: last angles, speeds, "
+             f"pose, started */\n" if sizes["sm"] else "")
     ref_proto = ("/* The scenario's reference at time t [s], computed on the board (the closed\n"
                  "   form of ddmr.kernel.references.tracking_reference). */\n"
                  "void ddmr_reference(ddmr_real t, ddmr_reference_sample *ref);\n"
@@ -41,15 +85,7 @@ typedef {real.precision} ddmr_real;
 #define DDMR_CONTROL_PERIOD {real.literal(T)}
 #define DDMR_N_CHANNELS {len(channels)}
 
-/* What the robot measures at the sample time: time, pose estimate, wheel angles and speeds. */
-typedef struct {{
-    ddmr_real t;         /* [s] */
-    ddmr_real x, y;      /* axle centre [m] */
-    ddmr_real theta;     /* heading [rad] */
-    ddmr_real phi_r, phi_l;          /* wheel angles [rad] */
-    ddmr_real phi_r_dot, phi_l_dot;  /* wheel speeds [rad/s] */
-}} ddmr_inputs;
-
+{_inputs_struct(board)}
 /* The reference at the sample time (ddmr.kernel.references.tracking_reference). */
 typedef struct {{
     ddmr_real x_d, y_d;       /* [m] */
@@ -64,20 +100,14 @@ typedef struct {{
     ddmr_real cascade[{n["cm"]}];  /* phi_rd, phi_ld, last commands, filtered accelerations, started, guard */
     ddmr_real outer[{n["om"]}];    /* outer law's memory ({sizes["om"]} used) */
     ddmr_real inner[{n["im"]}];    /* inner law's memory ({sizes["im"]} used) */
-}} ddmr_controller_state;
+{sense}}} ddmr_controller_state;
 
 /* The channels of the simulator's result file, in its order. */
 enum {{
 {enum}
 }};
 
-typedef struct {{
-    ddmr_real tau_r, tau_l;     /* wheel torques to apply [N m], within the torque limit */
-    uint32_t guard_count;       /* uses of the guard floor so far */
-    bool saturated;             /* a torque command was beyond the torque limit */
-    ddmr_real channels[DDMR_N_CHANNELS];  /* as the simulator records them */
-}} ddmr_outputs;
-
+{_outputs_struct(board)}
 void ddmr_controller_init(ddmr_controller_state *state);
 void ddmr_controller_step(ddmr_controller_state *state, const ddmr_inputs *in,
                           const ddmr_reference_sample *ref, ddmr_outputs *out);
@@ -102,9 +132,11 @@ def _initialiser(real, values, gain_names) -> str:
 
 
 def render(*, real, controller, scenario, values, sizes, channels, step, reference,
-           gain_names, T) -> dict[str, str]:
-    header = _header(real, controller, scenario, sizes, channels, reference, T)
+           gain_names, T, board) -> dict[str, str]:
+    header = _header(real, controller, scenario, sizes, channels, reference, T, board)
     lengths = {k: max(len(v), 1) for k, v in values.items()}
+    sense_init = (f"    for (j = 0; j < {sizes['sm']}; ++j) state->sense[j] = {real.literal(0.0)};\n"
+                  if sizes["sm"] else "")
     fields = "\n".join(f"    ddmr_real {k}[{n}];" for k, n in lengths.items())
     ref_fn = ("\nvoid ddmr_reference(ddmr_real t, ddmr_reference_sample *ref)\n{\n"
               + "\n".join(reference) + "\n}\n") if reference else ""
@@ -135,7 +167,7 @@ void ddmr_controller_init(ddmr_controller_state *state)
     for (j = 0; j < {max(sizes["cm"], 1)}; ++j) state->cascade[j] = {real.literal(0.0)};
     for (j = 0; j < {max(sizes["om"], 1)}; ++j) state->outer[j] = {real.literal(0.0)};
     for (j = 0; j < {max(sizes["im"], 1)}; ++j) state->inner[j] = {real.literal(0.0)};
-}}
+{sense_init}}}
 
 void ddmr_controller_step(ddmr_controller_state *state, const ddmr_inputs *in,
                           const ddmr_reference_sample *ref, ddmr_outputs *out)
