@@ -30,7 +30,8 @@ REFERENCE_FIELDS = ("x_d", "y_d", "theta_d", "v_d", "omega_d", "cos_d", "sin_d",
                     "omega_d_dot")
 CASCADE_NAMES = ("guard_floor [rad]", "torque_limit [N m]", "derivative_filter [s]",
                  "analytic acceleration (0/1)")
-MEMORY_BLOCKS = (("cascade", "cm"), ("outer", "om"), ("inner", "im"), ("sense", "sm"))
+MEMORY_BLOCKS = (("cascade", "cm"), ("outer", "om"), ("inner", "im"), ("sense", "sm"),
+                 ("held", "hm"))
 HEADER = "ddmr_controller.h"
 SOURCE = "ddmr_controller.c"
 
@@ -52,7 +53,9 @@ class Generated:
 def _check_supported(inputs) -> None:
     if inputs.open_loop:
         raise UserError("codegen needs a cascade controller, the scenario runs an open loop")
-    features = ((inputs.limits, "[limits] or anti-windup/governor"),
+    loop = inputs.composition(lanes=1)
+    governor = loop.LIMITS and _limits(inputs, loop)[5] != 0.0
+    features = ((governor, "a reference governor"),
                 (inputs.delay > 0 or inputs.jittered, "[timing] delay or jitter"),
                 (inputs.sensing > 1, "[sensing] with the EKF (odometry is)"))
     for flag, what in features:
@@ -100,19 +103,23 @@ def _step_body(tr: Translator, loop, sizes: dict[str, int], inputs) -> tuple[lis
     if loop.SENSING:
         X, sense_channels, sense_next = board.sense(tr, loop, sensing_constants(inputs),
                                                     memory["sense"], X, Scalar(f"{c}.T"))
+    constants = {"lim": Tup(tuple(Const(v) for v in _limits(inputs, loop))),
+                 "T": Scalar(f"{c}.T"), "motor": _array(f"{c}.motor", sizes["motor"]),
+                 "torque_limit": Scalar(f"{c}.cascade[1]")}
     trig = tr.call(mvec.cos_sin, [X.items[2]])
     ref = Tup(tuple(Scalar(f"ref->{f}") for f in REFERENCE_FIELDS))
     args = [Scalar("in->t"), X, trig.items[0], trig.items[1], ref,
             _array(f"{c}.model", sizes["params"]), _array(f"{c}.outer_gains", sizes["og"]),
             _array(f"{c}.outer_prepared", sizes["ok"]), _array(f"{c}.inner_gains", sizes["ig"]),
             _array(f"{c}.inner_prepared", sizes["ik"]), _array(f"{c}.cascade", 4),
-            memory["cascade"], memory["outer"], memory["inner"], Scalar(f"{c}.T"), Tup(())]
-    tau_r, tau_l, channels, cm, om, im, _ = tr.call(loop.cascade_step, args).items
-    values = leaves(channels)
-    if loop.ACTUATORS:  # the driver at the speeds the controller sees
-        values += board.drive(tr, loop, _array(f"{c}.motor", sizes["motor"]), tau_r, tau_l,
-                              X.items[5], X.items[6], channels)
-    values += sense_channels
+            memory["cascade"], memory["outer"], memory["inner"], Scalar(f"{c}.T"),
+            constants["lim"]]
+    result = tr.call(loop.cascade_step, args)
+    _, _, channels, _, om, im, _ = result.items
+    tau_r, tau_l, extra, cm, held = board.after_cascade(  # the driver at the speeds X shows
+        tr, loop, constants, Scalar("in->t"), X, result, memory["held"],
+        Tup((Scalar("in->i_r"), Scalar("in->i_l"))))
+    values = leaves(channels) + extra + sense_channels
     names = [name for name, _ in loop.CHANNELS]
     if len(values) != len(names):
         raise CodegenError(f"{len(values)} channels for the loop's {len(names)}")
@@ -122,7 +129,8 @@ def _step_body(tr: Translator, loop, sizes: dict[str, int], inputs) -> tuple[lis
     out(f"out->tau_l = {as_expr(tau_l, tr.real).expr};")
     for j, value in enumerate(values):
         out(f"out->channels[{j}] = {as_expr(value, tr.real).expr};")
-    for block, nxt in (("cascade", cm), ("outer", om), ("inner", im), ("sense", sense_next)):
+    for block, nxt in (("cascade", cm), ("outer", om), ("inner", im), ("sense", sense_next),
+                       ("held", held)):
         for j, value in enumerate(leaves(nxt)):
             out(f"state->{block}[{j}] = {as_expr(value, tr.real).expr};")
     guard, cmd = names.index("guard_count"), names.index("tau_r_cmd")
@@ -169,8 +177,16 @@ def _constants(real: Real, inputs, loop) -> tuple[dict[str, list[float]], dict[s
         values["motor"] = [float(x) for x in inputs.cascade[loop.N_CFG:loop.N_CFG + loop.N_MOT]]
     sizes = {"params": len(values["model"]), "og": len(og), "ok": len(ok), "ig": len(ig),
              "ik": len(ik), "cm": loop.N_CM, "om": loop.N_OM, "im": loop.N_IM,
-             "motor": loop.N_MOT, "sm": loop.N_SEN + 1 if loop.SENSING else 0}
+             "motor": loop.N_MOT, "sm": loop.N_SEN + 1 if loop.SENSING else 0,
+             "hm": 2 if loop.LIMITS else 0}
     return values, sizes
+
+
+def _limits(inputs, loop) -> tuple[float, ...]:
+    """The limits' constants (``ddmr.kernel.saturation.LIMIT_NAMES``), after the cascade's and
+    the motors' in ``inputs.cascade``."""
+    start = loop.N_CFG + loop.N_MOT
+    return tuple(float(x) for x in inputs.cascade[start:start + loop.N_LIM])
 
 
 def sensing_constants(inputs) -> tuple[float, ...]:

@@ -60,8 +60,9 @@ def _structs(generated: Generated):
 
     class State(ctypes.Structure):
         _fields_ = [("cascade", real * sizes["cm"]), ("outer", real * sizes["om"]),
-                    ("inner", real * sizes["im"])] + (
-                        [("sense", real * sizes["sm"])] if generated.sizes["sm"] else [])
+                    ("inner", real * sizes["im"])] + [
+                        (block, real * sizes[key]) for block, key in (("sense", "sm"), ("held", "hm"))
+                        if generated.sizes[key]]
 
     class Outputs(ctypes.Structure):
         _fields_ = [("tau_r", real), ("tau_l", real)] + drive + [

@@ -62,6 +62,8 @@ def _header(real, controller, scenario, sizes, channels, reference, T, board) ->
     enum = "\n".join(f"    DDMR_CH_{_guard(c)} = {j}," for j, c in enumerate(channels))
     sense = (f"    ddmr_real sense[{sizes['sm']}];    /* encoders and odometry: last angles, speeds, "
              f"pose, started */\n" if sizes["sm"] else "")
+    if sizes["hm"]:
+        sense += "    ddmr_real held[2];     /* the torques the drive held (its slew) */\n"
     ref_proto = ("/* The scenario's reference at time t [s], computed on the board (the closed\n"
                  "   form of ddmr.kernel.references.tracking_reference). */\n"
                  "void ddmr_reference(ddmr_real t, ddmr_reference_sample *ref);\n"
@@ -135,8 +137,9 @@ def render(*, real, controller, scenario, values, sizes, channels, step, referen
            gain_names, T, board) -> dict[str, str]:
     header = _header(real, controller, scenario, sizes, channels, reference, T, board)
     lengths = {k: max(len(v), 1) for k, v in values.items()}
-    sense_init = (f"    for (j = 0; j < {sizes['sm']}; ++j) state->sense[j] = {real.literal(0.0)};\n"
-                  if sizes["sm"] else "")
+    sense_init = "".join(
+        f"    for (j = 0; j < {sizes[key]}; ++j) state->{block}[j] = {real.literal(0.0)};\n"
+        for block, key in (("sense", "sm"), ("held", "hm")) if sizes[key])
     fields = "\n".join(f"    ddmr_real {k}[{n}];" for k, n in lengths.items())
     ref_fn = ("\nvoid ddmr_reference(ddmr_real t, ddmr_reference_sample *ref)\n{\n"
               + "\n".join(reference) + "\n}\n") if reference else ""
