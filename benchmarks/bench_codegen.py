@@ -20,7 +20,9 @@ import numpy as np
 LOOPS = (("thesis", "thesis-circle"), ("thesis", "thesis-circle-omega2"),
          ("thesis", "thesis-circle-from-2-1-30deg"), ("gftsm-any", "thesis-circle"),
          ("kanayama+pid", "thesis-circle"), ("smc+smc", "thesis-circle"))
-TARGETS = ("thesis", "gftsm-any", "smc+tsmc", "kanayama+pid", "fierro-lewis")
+TARGETS = tuple((name, "thesis-circle") for name in
+                ("thesis", "gftsm-any", "smc+tsmc", "kanayama+pid", "fierro-lewis")) + (
+    ("thesis", "pioneer-3dx-circle"), ("thesis", "thesis-circle-encoders"))
 
 
 def closed_loops(work: Path) -> dict:
@@ -49,33 +51,27 @@ def on_target(work: Path, n_steps: int) -> dict:
     from ddmr.codegen import target
     from ddmr.codegen.emit import generate
     from ddmr.codegen.library import scenario_for
-    from ddmr.kernel.references import tracking_reference
-    from ddmr.sim.inputs import build_inputs
-    from ddmr.sim.simulate import simulate
 
     if target.tools_missing():
         return {"skipped": f"missing {', '.join(target.tools_missing())}"}
     out = {}
-    for name in TARGETS:
-        sc = scenario_for(name, "thesis-circle")
+    for name, scenario in TARGETS:
+        sc = scenario_for(name, scenario)
         sc = sc.model_copy(update={"sim": sc.sim.model_copy(update={"t_final": n_steps * 1e-3})})
-        res, inputs = simulate(sc, record=1), build_inputs(sc)
-        rows = [(res.t[k], *res.states[k]) for k in range(n_steps)]
-        refs = [tracking_reference(inputs.ref_kind, inputs.refp, res.t[k])
-                for k in range(n_steps)]
+        rows, refs, counts = target.recorded_inputs(sc, n_steps)
         generated = generate(sc, "float")
-        d = work / f"pil-{name}".replace("+", "_")
-        fw = target.build_firmware(generated, d, rows, refs)
+        d = work / f"pil-{name}-{scenario}".replace("+", "_")
+        fw = target.build_firmware(generated, d, rows, refs, counts)
         board = target.run_firmware(fw).splitlines()
-        host = target.build_host_replay(generated, d / "host", rows, refs).splitlines()
-        counts = target.count_step_instructions(fw, d)
-        out[name] = {"library": fw.library_sizes, "libm": list(fw.libm_functions),
-                     "soft_double": list(fw.soft_double), "fused": list(fw.fused),
-                     "steps_bit_equal": sum(b == h for b, h in zip(board, host)),
-                     "steps": len(board),
-                     "instructions": {"first": counts[0], "mean": float(np.mean(counts)),
-                                      "max": max(counts)},
-                     "host_callgrind": target.host_step_instructions(d / "host", n_steps)}
+        host = target.build_host_replay(generated, d / "host", rows, refs, counts).splitlines()
+        counted = target.count_step_instructions(fw, d)
+        out[f"{name} @ {scenario}"] = {
+            "library": fw.library_sizes, "libm": list(fw.libm_functions),
+            "soft_double": list(fw.soft_double), "fused": list(fw.fused),
+            "steps_bit_equal": sum(b == h for b, h in zip(board, host)), "steps": len(board),
+            "instructions": {"first": counted[0], "mean": float(np.mean(counted)),
+                             "max": max(counted)},
+            "host_callgrind": target.host_step_instructions(d / "host", n_steps)}
     return out
 
 

@@ -16,9 +16,6 @@ import pytest
 from ddmr.codegen import target
 from ddmr.codegen.emit import generate
 from ddmr.codegen.library import scenario_for
-from ddmr.kernel.references import tracking_reference
-from ddmr.sim.inputs import build_inputs
-from ddmr.sim.simulate import simulate
 
 MISSING = target.tools_missing() + ([] if shutil.which("gcc") else ["gcc"])
 if MISSING and os.environ.get("CI"):
@@ -35,9 +32,7 @@ N_STEPS = 200
 def built(tmp_path_factory):
     sc = scenario_for("thesis", "thesis-circle")
     sc = sc.model_copy(update={"sim": sc.sim.model_copy(update={"t_final": N_STEPS * 1e-3})})
-    res, inputs = simulate(sc, record=1), build_inputs(sc)
-    rows = [(res.t[k], *res.states[k]) for k in range(N_STEPS)]
-    refs = [tracking_reference(inputs.ref_kind, inputs.refp, res.t[k]) for k in range(N_STEPS)]
+    rows, refs, _ = target.recorded_inputs(sc, N_STEPS)
     generated = generate(sc, "float")
     work = tmp_path_factory.mktemp("pil")
     fw = target.build_firmware(generated, work, rows, refs)
@@ -86,3 +81,25 @@ def test_host_instruction_count_repeats_exactly(built):
     first = target.host_step_instructions(work / "host", N_STEPS)
     assert target.host_step_instructions(work / "host", N_STEPS) == first
     assert 500 < first < 4000, first
+
+
+def _board_replay(scenario: str, work):
+    """The float build of the thesis cascade on ``scenario`` on the board and on the host."""
+    sc = scenario_for("thesis", scenario)
+    sc = sc.model_copy(update={"sim": sc.sim.model_copy(update={"t_final": N_STEPS * 1e-3})})
+    generated = generate(sc, "float")
+    rows, refs, counts = target.recorded_inputs(sc, N_STEPS)
+    fw = target.build_firmware(generated, work, rows, refs, counts)
+    host = target.build_host_replay(generated, work / "host", rows, refs, counts)
+    return generated, fw, target.run_firmware(fw).splitlines(), host.splitlines()
+
+
+@pytest.mark.parametrize("scenario", ["pioneer-3dx-circle", "thesis-circle-encoders"])
+def test_with_limits_motors_or_encoders_the_board_computes_the_hosts_bits(scenario, tmp_path):
+    """pioneer-3dx-circle: the robot's [limits] and [actuators] (the outputs' channels hold the
+    voltages and the limit flags); thesis-circle-encoders: int32 counts and odometry."""
+    generated, fw, board, host = _board_replay(scenario, tmp_path)
+    assert generated.actuators == (scenario == "pioneer-3dx-circle")
+    assert generated.encoders == (scenario == "thesis-circle-encoders")
+    assert fw.soft_double == () and fw.fused == ()
+    assert len(board) == N_STEPS and board == host

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import struct
 
-__all__ = ["HOST_MAIN", "LINKER_SCRIPT", "STARTUP", "inputs_header", "main_source"]
+__all__ = ["LINKER_SCRIPT", "STARTUP", "inputs_header", "main_source"]
 
 LINKER_SCRIPT = """\
 MEMORY
@@ -105,9 +105,9 @@ int main(void)
 #endif
     ddmr_controller_init(&state);
     for (k = 0; k < PIL_N; ++k) {
-        const ddmr_inputs in = {PIL_IN[k][0], PIL_IN[k][1], PIL_IN[k][2], PIL_IN[k][3],
-                                PIL_IN[k][4], PIL_IN[k][5], PIL_IN[k][6], PIL_IN[k][7]};
-        const ddmr_reference_sample ref = {PIL_REF[k][0], PIL_REF[k][1], PIL_REF[k][2],
+        ddmr_inputs in;
+        memset(&in, 0, sizeof in);
+@INPUTS@        const ddmr_reference_sample ref = {PIL_REF[k][0], PIL_REF[k][1], PIL_REF[k][2],
                                            PIL_REF[k][3], PIL_REF[k][4], PIL_REF[k][5],
                                            PIL_REF[k][6], PIL_REF[k][7], PIL_REF[k][8]};
         pil_mark(1);
@@ -125,11 +125,19 @@ int main(void)
 """
 
 
-def main_source() -> str:
-    return _MAIN
-
-
-HOST_MAIN = _MAIN  # the same replay, built for the host (without DDMR_TARGET)
+def main_source(generated) -> str:
+    """The replay's main for ``generated``'s inputs: each row of ``PIL_IN`` is (t, x, y, θ,
+    φ_r, φ_l, φ̇_r, φ̇_l) then, with actuators, the currents (i_r, i_l); with encoders
+    ``PIL_COUNTS`` holds the counts (built for the target with DDMR_TARGET, for the host
+    without)."""
+    fields = ["t", "x", "y", "theta", "phi_r", "phi_l", "phi_r_dot", "phi_l_dot"]
+    lines = []
+    for j, name in enumerate(fields + (["i_r", "i_l"] if generated.actuators else [])):
+        if not (generated.encoders and name in ("phi_r", "phi_l")):
+            lines.append(f"        in.{name} = PIL_IN[k][{j}];")
+    if generated.encoders:
+        lines += ["        in.count_r = PIL_COUNTS[k][0];", "        in.count_l = PIL_COUNTS[k][1];"]
+    return _MAIN.replace("@INPUTS@", "\n".join(lines) + "\n")
 
 
 def _row(values) -> str:
@@ -138,10 +146,15 @@ def _row(values) -> str:
                            for v in values) + "}"
 
 
-def inputs_header(inputs, refs) -> str:
-    """``pil_inputs.h``: the recorded (t, state) rows and references, rounded to float."""
+def inputs_header(inputs, refs, counts=None) -> str:
+    """``pil_inputs.h``: the recorded rows (t, state, then any currents) and references,
+    rounded to float, and the encoders' counts (int32) when given."""
     rows_in = ",\n    ".join(_row(r) for r in inputs)
     rows_ref = ",\n    ".join(_row(r) for r in refs)
-    return (f"/* Recorded inputs of a ddmr run, rounded to float. */\n#define PIL_N {len(inputs)}\n"
-            f"static const ddmr_real PIL_IN[PIL_N][8] = {{\n    {rows_in}\n}};\n"
+    text = (f"/* Recorded inputs of a ddmr run, rounded to float. */\n#define PIL_N {len(inputs)}\n"
+            f"static const ddmr_real PIL_IN[PIL_N][{len(inputs[0])}] = {{\n    {rows_in}\n}};\n"
             f"static const ddmr_real PIL_REF[PIL_N][9] = {{\n    {rows_ref}\n}};\n")
+    if counts is not None:
+        rows = ",\n    ".join(f"{{{int(a)}, {int(b)}}}" for a, b in counts)
+        text += f"static const int32_t PIL_COUNTS[PIL_N][2] = {{\n    {rows}\n}};\n"
+    return text

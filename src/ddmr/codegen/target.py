@@ -27,6 +27,7 @@ __all__ = [
     "build_host_replay",
     "count_step_instructions",
     "host_step_instructions",
+    "recorded_inputs",
     "run_firmware",
     "tools_missing",
 ]
@@ -40,6 +41,31 @@ _FUSED = re.compile(r"\bv(fma|fms|fnma|fnms)\.f32\b")
 _SOFT_DOUBLE = re.compile(r"\b__aeabi_(d\w+|f2d|l2d|ul2d|i2d|ui2d)\b")
 _QEMU_ARGS = ("-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "none",
               "-semihosting-config", "enable=on,target=native")
+
+
+def recorded_inputs(scenario, n_steps: int):
+    """The first ``n_steps`` samples of the simulator's run of ``scenario`` as the replay's
+    inputs (``firmware.inputs_header``): rows (t, state, then the motors' currents with
+    actuators), the references, and with encoders their counts (else None)."""
+    import math
+
+    import numpy as np
+
+    from ddmr.kernel.references import tracking_reference
+    from ddmr.sim.inputs import build_inputs
+    from ddmr.sim.simulate import simulate
+
+    res, inputs = simulate(scenario, record=1), build_inputs(scenario)
+    currents = (np.column_stack([res.signal("i_r"), res.signal("i_l")]) if inputs.actuators
+                else np.zeros((len(res.t), 0)))
+    rows = [(res.t[k], *res.states[k], *currents[k]) for k in range(n_steps)]
+    refs = [tracking_reference(inputs.ref_kind, inputs.refp, res.t[k]) for k in range(n_steps)]
+    counts = None
+    if inputs.sensing:
+        per_turn = scenario.sensing.encoders.counts
+        counts = [tuple(math.floor(phi * per_turn / (2.0 * math.pi)) for phi in res.states[k][3:5])
+                  for k in range(n_steps)]
+    return rows, refs, counts
 
 
 def tools_missing() -> list[str]:
@@ -71,21 +97,22 @@ def _sizes(path: Path) -> dict[str, int]:
     return {"text": int(out[0]), "data": int(out[1]), "bss": int(out[2])}
 
 
-def _write(generated: Generated, workdir: Path, inputs, refs) -> None:
+def _write(generated: Generated, workdir: Path, inputs, refs, counts=None) -> None:
     workdir.mkdir(parents=True, exist_ok=True)
     for name, text in generated.files.items():
         (workdir / name).write_text(text, encoding="utf-8")
-    (workdir / "pil_inputs.h").write_text(firmware.inputs_header(inputs, refs))
-    (workdir / "pil_main.c").write_text(firmware.main_source())
+    (workdir / "pil_inputs.h").write_text(firmware.inputs_header(inputs, refs, counts))
+    (workdir / "pil_main.c").write_text(firmware.main_source(generated))
     (workdir / "startup.c").write_text(firmware.STARTUP)
     (workdir / "link.ld").write_text(firmware.LINKER_SCRIPT)
 
 
-def build_firmware(generated: Generated, workdir: Path, inputs, refs) -> Firmware:
-    """Cross-compile the float library (warnings are errors) and link the replay firmware."""
+def build_firmware(generated: Generated, workdir: Path, inputs, refs, counts=None) -> Firmware:
+    """Cross-compile the float library (warnings are errors) and link the replay firmware
+    (inputs, refs, counts: as ``firmware.inputs_header`` takes them)."""
     if generated.precision != "float":
         raise ValueError("the target build is the float library")
-    _write(generated, workdir, inputs, refs)
+    _write(generated, workdir, inputs, refs, counts)
     flags = [*WARNINGS, *TARGET_FLAGS, *FLOAT_FLAGS]
     obj = workdir / "ddmr_controller.o"
     _run([CROSS, *flags, "-c", str(workdir / "ddmr_controller.c"), "-o", str(obj)])
@@ -118,9 +145,9 @@ def run_firmware(fw: Firmware, timeout: float = 300.0) -> str:
     return _run([QEMU, *_QEMU_ARGS, "-kernel", str(fw.elf)], timeout=timeout).stdout
 
 
-def build_host_replay(generated: Generated, workdir: Path, inputs, refs) -> str:
+def build_host_replay(generated: Generated, workdir: Path, inputs, refs, counts=None) -> str:
     """The same replay compiled for the host (gcc, -O2, warnings are errors) and its output."""
-    _write(generated, workdir, inputs, refs)
+    _write(generated, workdir, inputs, refs, counts)
     exe = workdir / "replay"
     extra = list(FLOAT_FLAGS) if generated.precision == "float" else []
     _run(["gcc", *WARNINGS, "-O2", *extra, "-o", str(exe), str(workdir / "pil_main.c"),
