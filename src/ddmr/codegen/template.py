@@ -152,8 +152,8 @@ def render(*, real, controller, scenario, values, sizes, channels, step, referen
 
 /* The scenario's constants: T [s], the controller's robot model, the laws' gains (in their
    declaration order, choices as their index) and what they prepare from them, the cascade's
-   options (guard floor, torque limit, derivative filter, analytic acceleration) and the
-   reference's parameters. */
+   options (guard floor, torque limit, derivative filter, analytic acceleration), the motors'
+   and drivers' constants with [actuators], and the reference's parameters. */
 typedef struct {{
     ddmr_real T;
 {fields}
