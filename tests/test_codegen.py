@@ -140,11 +140,16 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
 def test_cli_writes_the_library_and_refuses_mistakes_in_one_line(tmp_path):
     done = _cli("thesis", "--out", str(tmp_path / "c"))
     assert done.returncode == 0, done.stderr
-    assert "reference computed on the board" in done.stdout
+    assert "reference computed on the board, inputs wheel angles, outputs torques" \
+        in done.stdout
     assert (tmp_path / "c" / "ddmr_controller.h").read_text().startswith("/* ddmr_controller.h")
     assert _cli("thesis", "--out", str(tmp_path / "c2")).returncode == 0  # another process
     for name in ("ddmr_controller.h", "ddmr_controller.c"):
         assert (tmp_path / "c2" / name).read_bytes() == (tmp_path / "c" / name).read_bytes()
+    done = _cli("thesis", "--scenario", "pioneer-3dx-circle", "--out", str(tmp_path / "p"))
+    assert done.returncode == 0 and "outputs torques and motor voltages" in done.stdout
+    done = _cli("thesis", "--scenario", "thesis-circle-encoders", "--out", str(tmp_path / "e"))
+    assert done.returncode == 0 and "inputs encoder counts" in done.stdout
     blocker = tmp_path / "file"
     blocker.write_text("x")
     for args, message in ((("nope+pid",), "unknown controller 'nope+pid'"),

@@ -98,6 +98,12 @@ def test_a_robot_presets_limits_and_motors_are_the_simulators(tmp_path):
     assert np.abs(tau - res.tau).max() <= 1e-12 * np.abs(res.tau).max()
 
 
+def test_generation_is_deterministic_with_motors_limits_and_encoders():
+    for sc in (_pioneer(), _encoders(), _with_limits("back-calculation")):
+        for precision in ("double", "float"):
+            assert generate(sc, precision).files == generate(sc, precision).files
+
+
 def test_a_governor_is_refused_in_one_line(tmp_path):
     data = scenario_to_dict(_with_limits("none"))
     data["controller"]["governor"] = {}

@@ -35,8 +35,11 @@ def codegen_command(
 
     generated = write_library(controller, scenario, precision, out)
     where = "computed on the board" if generated.onboard_reference else "supplied by the caller"
+    inputs = "encoder counts" if generated.encoders else "wheel angles"
+    outputs = "torques and motor voltages" if generated.actuators else "torques"
     typer.echo(f"wrote {out / 'ddmr_controller.h'} and {out / 'ddmr_controller.c'}: "
-               f"{generated.controller}, {generated.precision}, reference {where}")
+               f"{generated.controller}, {generated.precision}, reference {where}, "
+               f"inputs {inputs}, outputs {outputs}")
 
 
 def register(app: typer.Typer) -> None:
