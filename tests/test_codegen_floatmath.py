@@ -21,8 +21,8 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not 
 
 BINARY = {"pow", "atan2"}
 # worst ulp measured over these arguments: exp 0.85, log 0.70, sin 1.3, cos 1.2, tanh 1.2,
-# atan 2.0, atan2 2.7, pow 8.3 (its error grows with |y ln x|, here up to 7)
-ULPS = {"exp": 1.0, "log": 1.0, "pow": 10.0, "sin": 1.5, "cos": 1.5, "tanh": 1.5, "atan": 2.5,
+# atan 2.0, atan2 2.7, pow 1.8 (y ln x in about twice float's precision)
+ULPS = {"exp": 1.0, "log": 1.0, "pow": 2.5, "sin": 1.5, "cos": 1.5, "tanh": 1.5, "atan": 2.5,
         "atan2": 3.0}
 RANGES = {"exp": (-20, 20), "log": (1e-6, 100), "pow": (0, 10), "sin": (-10, 10),
           "cos": (-10, 10), "tanh": (-5, 5), "atan": (-10, 10), "atan2": (-2, 2)}
@@ -75,6 +75,8 @@ def test_special_values_are_cs(lib):
     assert lib.f_log(1e-40) == pytest.approx(math.log(1e-40), rel=1e-6)  # a subnormal
     assert lib.f_pow(0.0, 0.5) == 0.0 and lib.f_pow(2.0, 0.0) == 1.0
     assert lib.f_pow(-2.0, 3.0) == -8.0 and math.isnan(lib.f_pow(-2.0, 0.5))
+    assert lib.f_pow(10.0, 40.0) == inf and lib.f_pow(10.0, -50.0) == 0.0
+    assert lib.f_pow(inf, 0.5) == inf and lib.f_pow(0.5, 2e7) == 0.0
     assert lib.f_sin(0.0) == 0.0 and lib.f_cos(0.0) == 1.0 and math.isnan(lib.f_sin(inf))
     assert lib.f_tanh(30.0) == 1.0 and lib.f_tanh(-50.0) == -1.0 and lib.f_tanh(0.0) == 0.0
     assert lib.f_atan(inf) == pytest.approx(math.pi / 2) and math.isnan(lib.f_atan(nan))

@@ -65,15 +65,13 @@ static float ddmr_expf(float x)
 }
 """,
     "log": """\
-/* ln x: x = m 2^e with sqrt(1/2) <= m < sqrt(2), a degree-9 polynomial in m - 1. */
-static float ddmr_logf(float x)
+/* ln x of a positive finite x as big + small: x = m 2^e with sqrt(1/2) <= m < sqrt(2),
+   big = e ln2's first 9 bits (exact), small the rest: a degree-9 polynomial in m - 1. */
+static void ddmr_log_parts(float x, float *big, float *small)
 {
     uint32_t u;
     int32_t e;
     float m, z, y, fe;
-    if (x != x || x == INFINITY) return x + x;
-    if (x < 0.0f) return NAN;
-    if (x == 0.0f) return -INFINITY;
     e = 0;
     if (x < 1.17549435e-38f) { x *= 8388608.0f; e = -23; } /* subnormal */
     u = ddmr_bits(x);
@@ -94,19 +92,46 @@ static float ddmr_logf(float x)
     fe = (float)e;
     y = y + fe * (-2.12194440e-4f);
     y = y - 0.5f * z;
-    return (m + y) + fe * 0.693359375f;
+    *small = m + y;
+    *big = fe * 0.693359375f;
+}
+
+/* ln x */
+static float ddmr_logf(float x)
+{
+    float big, small;
+    if (x != x || x == INFINITY) return x + x;
+    if (x < 0.0f) return NAN;
+    if (x == 0.0f) return -INFINITY;
+    ddmr_log_parts(x, &big, &small);
+    return small + big;
 }
 """,
     "pow": """\
-/* x^y = e^(y ln x); a negative x only with an integer y. */
+/* x^y = e^(y ln x), with y ln x to about twice float's precision: y times ln x's exact big
+   part as an exact product (Dekker's, no fused multiply-add), plus y times its small part;
+   a negative x only with an integer y. */
 static float ddmr_powf(float x, float y)
 {
-    float a, r, h;
+    float a, r, h, big, small, yh, yl, bh, bl, p, q, s, err;
     if (y == 0.0f || x == 1.0f) return 1.0f;
     if (x != x || y != y) return x + y;
     a = fabsf(x);
     if (a == 0.0f) return y > 0.0f ? 0.0f : INFINITY;
-    r = ddmr_expf(y * ddmr_logf(a));
+    if (a == INFINITY || fabsf(y) > 1.0e6f) {
+        r = ddmr_expf(y * ddmr_logf(a));
+    } else {
+        ddmr_log_parts(a, &big, &small);
+        p = 4097.0f * y; yh = p - (p - y); yl = y - yh; /* y and big split in halves */
+        p = 4097.0f * big; bh = p - (p - big); bl = big - bh;
+        p = y * big;
+        q = ((yh * bh - p) + yh * bl + yl * bh) + yl * bl; /* y big = p + q exactly */
+        q = q + y * small;
+        s = p + q;
+        err = (p - s) + q; /* y ln x = s + err */
+        r = ddmr_expf(s);
+        if (r != INFINITY) r = r + r * err; /* e^err = 1 + err */
+    }
     if (x > 0.0f || fabsf(y) >= 4194304.0f) return r; /* a large |y| counts as even */
     h = (y * 0.5f + 12582912.0f) - 12582912.0f; /* nearest integer to y/2 */
     if ((y + 12582912.0f) - 12582912.0f != y) return NAN; /* not an integer */
