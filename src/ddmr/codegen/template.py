@@ -39,6 +39,8 @@ def _inputs_struct(board) -> str:
         wheels += f"    ddmr_real i_r, i_l;  /* armature currents [A], for the i_r, i_l channels ({read}) */\n"
     what = ("time, the encoders' counts and the start" if counts else
             "time, pose estimate, wheel angles and speeds")
+    if board["actuators"]:
+        what += ", the motors' currents"
     return (f"/* What the robot measures at the sample time: {what}. */\n"
             f"typedef struct {{\n    ddmr_real t;         /* [s] */\n{wheels}}} ddmr_inputs;\n")
 
