@@ -70,7 +70,7 @@ def test_instructions_per_step_on_the_target(built):
     fw, _, _, work = built
     counts = target.count_step_instructions(fw, work)
     assert len(counts) == N_STEPS
-    # measured 1814 (the first step), at most 2415 over 1000 steps; docs/codegen.md turns it
+    # measured 1886 (the first step), at most 2562 over 1000 steps; docs/codegen.md turns it
     # into cycles
     assert 1500 < counts[0] < counts[1] and max(counts) < 4000, (counts[:3], max(counts))
 

@@ -92,7 +92,7 @@ def test_closed_loop_on_the_plant_follows_the_simulator(precision, tmp_path):
     position, heading = np.hypot(d[:, 0], d[:, 1]).max(), np.abs(d[:, 2]).max()
     if precision == "double":
         assert position <= 1e-12 and heading <= 1e-12, (position, heading)
-    else:  # the bound docs/codegen.md states (measured 2.2e-6 m, 6.5e-6 rad)
+    else:  # the bound docs/codegen.md states (measured 2.2e-6 m, 6.2e-6 rad)
         assert position <= 1e-5 and heading <= 3e-5, (position, heading)
 
 
