@@ -103,3 +103,53 @@ def test_with_limits_motors_or_encoders_the_board_computes_the_hosts_bits(scenar
     assert generated.encoders == (scenario == "thesis-circle-encoders")
     assert fw.soft_double == () and fw.fused == ()
     assert len(board) == N_STEPS and board == host
+
+
+_PROBE = """#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+@DEFINITIONS@
+#ifdef DDMR_TARGET
+extern void initialise_monitor_handles(void);
+#endif
+static unsigned long bits(float x)
+{
+    uint32_t u;
+    memcpy(&u, &x, sizeof u);
+    return (unsigned long)u;
+}
+static uint32_t seed = 12345u;
+static float uniform(float lo, float hi) /* the same sequence on both targets */
+{
+    seed = seed * 1664525u + 1013904223u;
+    return lo + (hi - lo) * (float)(seed >> 8) * (1.0f / 16777216.0f);
+}
+int main(void)
+{
+    int k;
+#ifdef DDMR_TARGET
+    initialise_monitor_handles();
+#endif
+    for (k = 0; k < 1000; ++k) {
+        const float e = uniform(-20.0f, 20.0f), l = uniform(0.0f, 100.0f);
+        const float b = uniform(0.0f, 10.0f), p = uniform(0.1f, 3.0f), a = uniform(-10.0f, 10.0f);
+        const float h = uniform(-5.0f, 5.0f), y = uniform(-2.0f, 2.0f), x = uniform(-2.0f, 2.0f);
+        printf("%08lx %08lx %08lx %08lx %08lx %08lx %08lx %08lx\\n", bits(ddmr_expf(e)),
+               bits(ddmr_logf(l)), bits(ddmr_powf(b, p)), bits(ddmr_sinf(a)), bits(ddmr_cosf(a)),
+               bits(ddmr_tanhf(h)), bits(ddmr_atanf(a)), bits(ddmr_atan2f(y, x)));
+    }
+    return 0;
+}
+"""
+
+
+def test_the_float_builds_own_functions_give_the_same_bits_on_board_and_host(tmp_path):
+    """Each of ddmr_expf … ddmr_atan2f on 1000 arguments: the board's bits are the host's
+    (with newlib's and glibc's expf, sinf, powf, … instead, 365 of the 1000 lines differ)."""
+    from ddmr.codegen import floatmath
+
+    calls = " ".join(f"ddmr_{name}f(" for name in floatmath.OWN)
+    board, host = target.run_program(
+        _PROBE.replace("@DEFINITIONS@", floatmath.definitions(calls)), tmp_path)
+    assert len(board.splitlines()) == 1000 and board == host

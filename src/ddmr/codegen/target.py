@@ -28,6 +28,7 @@ __all__ = [
     "count_step_instructions",
     "host_step_instructions",
     "recorded_inputs",
+    "run_program",
     "run_firmware",
     "tools_missing",
 ]
@@ -153,6 +154,27 @@ def build_host_replay(generated: Generated, workdir: Path, inputs, refs, counts=
     _run(["gcc", *WARNINGS, "-O2", *extra, "-o", str(exe), str(workdir / "pil_main.c"),
           str(workdir / "ddmr_controller.c"), "-lm"])
     return _run([str(exe)]).stdout
+
+
+def run_program(source: str, workdir: Path, timeout: float = 300.0) -> tuple[str, str]:
+    """A self-contained C program (``main`` printing to stdout; it calls
+    ``initialise_monitor_handles()`` first under ``#ifdef DDMR_TARGET``) built for the target
+    with the float flags and run under QEMU, and built for the host with gcc -O2 and run:
+    (the board's output, the host's)."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "program.c").write_text(source)
+    (workdir / "startup.c").write_text(firmware.STARTUP)
+    (workdir / "link.ld").write_text(firmware.LINKER_SCRIPT)
+    elf, exe = workdir / "program.elf", workdir / "program"
+    _run([CROSS, *WARNINGS, *TARGET_FLAGS, *FLOAT_FLAGS, "-DDDMR_TARGET", "--specs=rdimon.specs",
+          "-nostartfiles", "-T", str(workdir / "link.ld"), "-Wl,--gc-sections", "-o", str(elf),
+          str(workdir / "startup.c"), str(workdir / "program.c"),
+          _run([CROSS, *TARGET_FLAGS, "-print-file-name=rdimon-crt0.o"]).stdout.strip(),
+          "-lm", "-lc", "-lrdimon"])
+    _run(["gcc", *WARNINGS, "-O2", *FLOAT_FLAGS, "-o", str(exe), str(workdir / "program.c"),
+          "-lm"])
+    board = _run([QEMU, *_QEMU_ARGS, "-kernel", str(elf)], timeout=timeout).stdout
+    return board, _run([str(exe)], timeout=timeout).stdout
 
 
 def count_step_instructions(fw: Firmware, workdir: Path, timeout: float = 600.0) -> list[int]:
