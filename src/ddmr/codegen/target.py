@@ -28,8 +28,8 @@ __all__ = [
     "count_step_instructions",
     "host_step_instructions",
     "recorded_inputs",
-    "run_program",
     "run_firmware",
+    "run_program",
     "tools_missing",
 ]
 
