@@ -133,8 +133,8 @@ def _selection(preset: str | None, controllers: str | None, scenario: list[str] 
     else:
         configs = cmp.realistic_controllers() if realistic else cmp.resolve_controllers(
             cmp.thesis_controllers())
-        if not tuned:  # the MPC baseline (docs/mpc.md); --tuned has no batch kernel to tune it on
-            configs.update(cmp.resolve_controllers(["mpc"]))
+        # the MPC baseline (docs/mpc.md); --tuned tunes it in the Python loop, one run at a time
+        configs.update(cmp.resolve_controllers(["mpc"]))
     scenarios = scenario if scenario else (cmp.realistic_scenarios() if realistic
                                            else cmp.thesis_scenarios())
     return configs, scenarios

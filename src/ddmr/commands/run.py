@@ -136,6 +136,21 @@ def _check_resources(resolved, record, figures: bool, max_memory: str | None,
                  max_memory=limit, max_time=max_time, figures=figures)
 
 
+def _simulate(resolved, record, progress):
+    """The run: the compiled loop (its compile phase shown), or an MPC's Python loop, which
+    keeps every sample (docs/mpc.md)."""
+    from ddmr.sim.inputs import build_inputs
+    from ddmr.sim.simulate import simulate, simulate_inputs
+
+    if getattr(resolved.controller, "type", None) == "mpc":
+        return simulate(resolved)
+    inputs = build_inputs(resolved)
+    phase = compile_phase(inputs.controller_name, inputs.compile_estimate())
+    if phase is not None:
+        progress(phase)
+    return simulate_inputs(inputs, resolved, record=record)
+
+
 @exit_on_user_error
 def run_command(
     scenario: ScenarioArg = DEFAULT_SCENARIO,
@@ -160,8 +175,6 @@ def run_command(
     """Simulate SCENARIO and write traces (result.h5), summary.json and figures."""
     from ddmr.config import load_scenario
     from ddmr.sim import rundir
-    from ddmr.sim.inputs import build_inputs
-    from ddmr.sim.simulate import simulate_inputs
 
     resolved = load_scenario(scenario, set_ or ())
     record = None if metrics_only else every
@@ -169,12 +182,8 @@ def run_command(
     _check_resources(resolved, record, figures, max_memory, max_time)
     out_dir = out if out is not None else output_dir_for(resolved, set_ or ())
     with rundir.staged(out_dir, "run", force=force) as tmp:
-        inputs = build_inputs(resolved)
-        phase = compile_phase(inputs.controller_name, inputs.compile_estimate())
         with display(quiet) as progress:
-            if phase is not None:
-                progress(phase)
-            result = simulate_inputs(inputs, resolved, record=record)
+            result = _simulate(resolved, record, progress)
         written, metrics = write_run(result, tmp, figures=figures, animate=animate)
     n = result.samples
     if result.divergence is not None:
@@ -182,7 +191,8 @@ def run_command(
                    f"{out_dir}", err=True)
         raise typer.Exit(EXIT_DIVERGED)
     kept = "" if result.full else f", {len(result.t)} kept"
-    typer.echo(f"{resolved.name}: simulated {(n - 1) * inputs.T:.6g} s ({n} samples{kept})"
+    T = resolved.sim.control_period
+    typer.echo(f"{resolved.name}: simulated {(n - 1) * T:.6g} s ({n} samples{kept})"
                f"{_final_error(metrics)}")
     typer.echo(f"wrote {out_dir}/: " + ", ".join(p.name for p in written))
 

@@ -2,7 +2,9 @@
 
 Every trial of the batch runs every robust sample of every scenario; the runs of one scenario
 share one ``simulate_batch(..., mode="fast")`` call, so fast mode fills its lanes with several
-trials at once (the sampler's and the storage's cost is paid once per batch).
+trials at once (the sampler's and the storage's cost is paid once per batch). An MPC's runs go
+through ``ddmr.analysis.mpc_batch.simulate_mpc_batch`` instead (``run_batch``): IPOPT in the
+Python loop, one run after another, the metrics ``ddmr run`` gives.
 """
 
 from __future__ import annotations
@@ -16,10 +18,11 @@ import numpy as np
 
 from ddmr.errors import UserError
 from ddmr.sim.batch import ALL_METRICS as METRIC_NAMES  # the drive metrics too
-from ddmr.sim.batch import simulate_batch
+from ddmr.sim.batch import METRIC_NAMES as BASE_METRICS
+from ddmr.sim.batch import BatchResult, simulate_batch
 from ddmr.studies.tune.plan import WHEEL_PAIRS, CVAR_ALPHA, TunePlan
 
-__all__ = ["Evaluation", "evaluate", "aggregate", "metric_columns"]
+__all__ = ["Evaluation", "evaluate", "aggregate", "metric_columns", "run_batch"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,21 @@ def aggregate(values: np.ndarray, how: str) -> np.ndarray:
     return np.sort(values, axis=-1)[..., n - k:].mean(axis=-1)
 
 
+def run_batch(scenario, variations: Sequence[dict[str, Any]], *,
+              threads: int | None = None) -> BatchResult:
+    """The metrics of every variation of ``scenario``: fast mode, or for an MPC the Python loop
+    (serial; its runs have no drive metrics: ``metric_names`` leaves them out)."""
+    if getattr(scenario.controller, "type", None) != "mpc":
+        return simulate_batch(scenario, variations, mode="fast", workers=threads)
+    from dataclasses import replace
+
+    from ddmr.analysis.mpc_batch import simulate_mpc_batch
+
+    batch = simulate_mpc_batch(scenario, variations, mode="exact")
+    return replace(batch, metric_names=BASE_METRICS,
+                   metrics=batch.metrics[:, :len(BASE_METRICS)])
+
+
 def _variations(plan: TunePlan, gain_sets: Sequence[dict[str, Any]],
                 samples: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return [{**gains, **sample} for gains in gain_sets for sample in samples]
@@ -67,7 +85,8 @@ def _check_drive_metrics(plan: TunePlan, names: Sequence[str], scenario: str) ->
                      if any(part not in names for part in WHEEL_PAIRS.get(n, (n,))))
     if missing:
         raise UserError(f"{', '.join(missing)}: scenario {scenario!r} has no [actuators] or "
-                        f"[limits] to measure it (add them, or choose another metric)")
+                        f"[limits] to measure it, or runs an MPC, whose runs do not (add them, "
+                        f"or choose another metric)")
 
 
 def evaluate(plan: TunePlan, gain_sets: Sequence[dict[str, Any]], *, threads: int | None = None,
@@ -81,8 +100,7 @@ def evaluate(plan: TunePlan, gain_sets: Sequence[dict[str, Any]], *, threads: in
     kernel_s = 0.0
     for scenario in plan.scenarios:
         start = time.perf_counter()
-        batch = simulate_batch(scenario, _variations(plan, gain_sets, drawn), mode="fast",
-                               workers=threads)
+        batch = run_batch(scenario, _variations(plan, gain_sets, drawn), threads=threads)
         kernel_s += time.perf_counter() - start
         m = np.full((batch.metrics.shape[0], len(METRIC_NAMES)), np.nan)
         m[:, :batch.metrics.shape[1]] = batch.metrics

@@ -2,6 +2,7 @@
 
 * The *search space* is every real or integer gain of the controller's outer and inner law that
   declares a ``search`` range (``ddmr.kernel.laws.declaration.Gain``), on its declared scale;
+  for ``"mpc"``, the fields ``ddmr.config.mpc.MPC_GAINS`` declares so (its weights);
   ``--bound KEY=LOW:HIGH`` narrows, widens or adds a range within the gain's valid values.
 * *Objectives* are metrics of ``ddmr.sim.batch.ALL_METRICS`` (the drive metrics need limits or
   motors in the scenarios), all minimised, each
@@ -24,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ddmr.config.laws import gain_values, law_model
+from ddmr.config.mpc import MPC_GAINS, MPCController
 from ddmr.config.registry import controller_config, inner_law, outer_law
 from ddmr.config.schema import Scenario
 from ddmr.errors import ScenarioError, UserError
@@ -137,24 +139,27 @@ def parse_robust(text: str) -> RobustSpec:
     return RobustSpec(key, low, high)
 
 
-def _law_params(kind: str, law, values: dict[str, Any]) -> dict[str, Param]:
+def _law_params(prefix: str, law, values: dict[str, Any]) -> dict[str, Param]:
+    """``law``'s searched gains, keyed ``prefix + name`` (``controller.inner.kp``)."""
     params = {}
     for g in law.gains:
         if g.search is None or g.choices:
             continue
-        key = f"controller.{kind}.{g.name}"
+        key = prefix + g.name
         params[key] = Param(key, float(g.search[0]), float(g.search[1]), g.scale == "log",
                             g.integer is not None, float(values[g.name]))
     return params
 
 
-def _bounded(params: dict[str, Param], laws: dict[str, Any], text: str) -> None:
+def _bounded(params: dict[str, Param], laws: dict[str, tuple[Any, dict]], text: str) -> None:
+    """Apply ``--bound`` ``text`` to ``params``; ``laws``: key prefix -> (law, its values)."""
     key, low, high = _range(text, "--bound")
-    kind, _, name = key.removeprefix("controller.").partition(".")
-    law = laws.get(kind)
-    if not key.startswith("controller.") or law is None or name not in law.gain_names:
+    found = [(law, vals, key[len(prefix):]) for prefix, (law, vals) in laws.items()
+             if key.startswith(prefix) and key[len(prefix):] in law.gain_names]
+    if not found:
         raise UserError(f"--bound {text!r}: {key} is not a gain of this controller; use one of "
-                        f"{', '.join(f'controller.{k}.{n}' for k, v in laws.items() for n in v.gain_names)}")
+                        f"{', '.join(p + n for p, (v, _) in laws.items() for n in v.gain_names)}")
+    law, values, name = found[0]
     g = law.gain(name)
     if g.choices or not low < high:
         raise UserError(f"--bound {text!r}: needs LOW < HIGH on a numeric gain")
@@ -163,7 +168,7 @@ def _bounded(params: dict[str, Param], laws: dict[str, Any], text: str) -> None:
     if below or above or (g.scale == "log" and low <= 0.0):
         raise UserError(f"--bound {text!r}: outside {key}'s valid values {g.bounds_text()}"
                         + (" (and a log-scale gain needs LOW > 0)" if g.scale == "log" else ""))
-    default = params[key].default if key in params else float(g.default)
+    default = params[key].default if key in params else float(values[name])
     params[key] = Param(key, low, high, g.scale == "log", g.integer is not None, default)
 
 
@@ -211,14 +216,40 @@ class TunePlan:
 
 def _with_controller(scenario: Scenario, name: str) -> Scenario:
     """``scenario`` driven by controller ``name`` (default gains; a cascade's torque limit,
-    model and filters kept)."""
-    new = controller_config(name)
+    model and filters kept). ``"mpc"``: the scenario's own MPC when it has one, else the default
+    ``MPCController`` with the scenario's finite torque limit and model."""
     old = scenario.controller
-    if getattr(old, "type", None) == "cascade":
-        new = old.model_copy(update={"outer": new.outer, "inner": new.inner})
+    if name == "mpc":
+        if isinstance(old, MPCController):
+            return scenario
+        keep: dict[str, Any] = {"model": getattr(old, "model", None)}
+        if math.isfinite(getattr(old, "torque_limit", math.inf)):
+            keep["torque_limit"] = old.torque_limit
+        new = MPCController(**keep)
+    else:
+        new = controller_config(name)
+        if getattr(old, "type", None) == "cascade":
+            new = old.model_copy(update={"outer": new.outer, "inner": new.inner})
     data = scenario.model_dump(mode="python")
     data["controller"] = new.model_dump(mode="python")
     return Scenario.model_validate(data)
+
+
+def _searched(ctl: Any, search: tuple[str, ...]) -> tuple[dict, dict[str, Param]]:
+    """(key prefix -> (law, its values) of every gain ``--bound`` may name, the params
+    searched by default: those of the laws ``search`` names, or an MPC's ``MPC_GAINS``)."""
+    if not search or not set(search) <= {"outer", "inner"}:
+        raise UserError(f"--search {','.join(search)!r}: use outer, inner or outer,inner")
+    if isinstance(ctl, MPCController):  # one table: its declared weights (--search: n/a)
+        laws = {"controller.": (MPC_GAINS, ctl.model_dump())}
+        return laws, _law_params("controller.", MPC_GAINS, ctl.model_dump())
+    laws, params = {}, {}
+    for kind, law in (("outer", outer_law(ctl.outer.law)), ("inner", inner_law(ctl.inner.law))):
+        values = gain_values(law, law_model(law).model_validate(getattr(ctl, kind).model_dump()))
+        laws[f"controller.{kind}."] = (law, values)
+        if kind in search:
+            params.update(_law_params(f"controller.{kind}.", law, values))
+    return laws, params
 
 
 def make_plan(controller: str, scenarios: Sequence[Scenario], *, objectives: str,
@@ -239,17 +270,7 @@ def make_plan(controller: str, scenarios: Sequence[Scenario], *, objectives: str
         runs = tuple(_with_controller(s, controller) for s in scenarios)
     except ScenarioError as exc:
         raise UserError(f"CONTROLLER {controller!r}: {exc}") from None
-    ctl = runs[0].controller
-    laws = {"outer": outer_law(ctl.outer.law), "inner": inner_law(ctl.inner.law)}
-    params = {}
-    search = tuple(search)
-    if not search or not set(search) <= {"outer", "inner"}:
-        raise UserError(f"--search {','.join(search)!r}: use outer, inner or outer,inner")
-    for kind, law in laws.items():
-        if kind not in search:
-            continue
-        values = law_model(law).model_validate(getattr(ctl, kind).model_dump())
-        params.update(_law_params(kind, law, gain_values(law, values)))
+    laws, params = _searched(runs[0].controller, tuple(search))
     for text in bounds:
         _bounded(params, laws, text)
     if not params:

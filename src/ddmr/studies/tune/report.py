@@ -3,7 +3,8 @@
 * ``front.csv`` / ``front.md``: the Pareto front (trial, gains, aggregated objectives, the
   nominal metrics of the point's scenario file, the file), best compromise first marked;
 * ``front/trial-NNNNN.toml``: every front point as a scenario; ``ddmr run`` on it gives the
-  ``nominal_*`` values of its row bit for bit (fast mode equals ``simulate``);
+  ``nominal_*`` values of its row bit for bit (fast mode equals ``simulate``; an MPC's runs
+  are ``simulate``'s);
 * ``pairs.png``: pairwise objective plots;
 * ``validation.md`` / ``validation.png``: the best compromise against the default gains on
   ``samples`` held-out robust samples (indices ``samples … 2·samples − 1``, never searched).
@@ -16,10 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ddmr.sim.batch import simulate_batch
 from ddmr.studies.tune.figures import pairs_figure, validation_figure
 from ddmr.studies.tune.front import Point, compromise, feasible_trials, front, write_points
-from ddmr.studies.tune.objectives import evaluate, metric_columns
+from ddmr.studies.tune.objectives import evaluate, metric_columns, run_batch
 from ddmr.studies.tune.plan import TunePlan
 
 __all__ = ["Report", "write_report"]
@@ -96,7 +96,7 @@ def write_report(plan: TunePlan, study, out: Path) -> Report:
     files: list[Path] = []
     if not pts:
         return Report(len(points), [], None, files, {})
-    nominal = simulate_batch(plan.scenarios[0], [p.params for p in pts], mode="fast").metrics
+    nominal = run_batch(plan.scenarios[0], [p.params for p in pts]).metrics
     nominal = np.stack([metric_columns(nominal, o) for o in plan.objectives], axis=-1)
     tomls = write_points(plan, pts, out / "front")
     files += _front_tables(plan, pts, best, nominal, tomls, out)
