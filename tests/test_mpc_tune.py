@@ -15,6 +15,7 @@ import pytest
 
 pytest.importorskip("casadi", reason="the MPC needs CasADi (pip install casadi)")
 
+import numpy as np  # noqa: E402
 import optuna  # noqa: E402
 import pandas as pd  # noqa: E402
 from typer.testing import CliRunner  # noqa: E402
@@ -176,3 +177,17 @@ def test_compare_tuned_tunes_the_mpc_and_ddmr_run_reproduces_its_row(short, tmp_
     assert float(row["energy [J]"]) == metrics["energy"]
     tuned = load_scenario(str(out / "tuned-scenarios" / "mpc.toml")).controller
     assert tuned.q_pos == mpc["gains"]["q_pos"] and tuned.terminal == mpc["gains"]["terminal"]
+
+
+def test_processes_give_the_serial_loop_s_metrics_in_order(short):
+    from ddmr.studies.tune.mpc_runs import mpc_batch, mpc_jobs
+
+    plan = _plan(short)
+    variations = [{**plan.defaults(), **plan.sample(j)} for j in range(3)]
+    serial = mpc_batch(plan.scenarios[0], variations, threads=1)
+    shared = mpc_batch(plan.scenarios[0], variations, threads=2)
+    assert mpc_jobs(2, 3) == 2 and mpc_jobs(8, 3) == 3 and mpc_jobs(1, 3) == 1
+    assert serial.metric_names == shared.metric_names and "share_torque_limit" not in serial.metric_names
+    np.testing.assert_array_equal(serial.metrics, shared.metrics)
+    assert serial.seed_spawn_keys == shared.seed_spawn_keys == [(0,), (1,), (2,)]
+    assert np.all(serial.bad_signal == -1) and np.all(np.isfinite(serial.metrics[:, 0]))

@@ -4,7 +4,7 @@ Every trial of the batch runs every robust sample of every scenario; the runs of
 share one ``simulate_batch(..., mode="fast")`` call, so fast mode fills its lanes with several
 trials at once (the sampler's and the storage's cost is paid once per batch). An MPC's runs go
 through ``ddmr.analysis.mpc_batch.simulate_mpc_batch`` instead (``run_batch``): IPOPT in the
-Python loop, one run after another, the metrics ``ddmr run`` gives.
+Python loop, shared out over processes, the metrics ``ddmr run`` gives.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import numpy as np
 
 from ddmr.errors import UserError
 from ddmr.sim.batch import ALL_METRICS as METRIC_NAMES  # the drive metrics too
-from ddmr.sim.batch import METRIC_NAMES as BASE_METRICS
 from ddmr.sim.batch import BatchResult, simulate_batch
+from ddmr.studies.tune.mpc_runs import mpc_batch
 from ddmr.studies.tune.plan import WHEEL_PAIRS, CVAR_ALPHA, TunePlan
 
 __all__ = ["Evaluation", "evaluate", "aggregate", "metric_columns", "run_batch"]
@@ -60,17 +60,11 @@ def aggregate(values: np.ndarray, how: str) -> np.ndarray:
 
 def run_batch(scenario, variations: Sequence[dict[str, Any]], *,
               threads: int | None = None) -> BatchResult:
-    """The metrics of every variation of ``scenario``: fast mode, or for an MPC the Python loop
-    (serial; its runs have no drive metrics: ``metric_names`` leaves them out)."""
-    if getattr(scenario.controller, "type", None) != "mpc":
-        return simulate_batch(scenario, variations, mode="fast", workers=threads)
-    from dataclasses import replace
-
-    from ddmr.analysis.mpc_batch import simulate_mpc_batch
-
-    batch = simulate_mpc_batch(scenario, variations, mode="exact")
-    return replace(batch, metric_names=BASE_METRICS,
-                   metrics=batch.metrics[:, :len(BASE_METRICS)])
+    """The metrics of every variation of ``scenario``: fast mode on ``threads`` threads, or for
+    an MPC the Python loop on ``threads`` processes (``ddmr.studies.tune.mpc_runs``)."""
+    if getattr(scenario.controller, "type", None) == "mpc":
+        return mpc_batch(scenario, variations, threads=threads)
+    return simulate_batch(scenario, variations, mode="fast", workers=threads)
 
 
 def _variations(plan: TunePlan, gain_sets: Sequence[dict[str, Any]],
