@@ -134,17 +134,25 @@ def test_ddmr_tune_mpc_writes_a_front_that_ddmr_run_reproduces(short, tmp_path):
     assert again.exit_code == 0 and "mpc: 0 trial(s) run now, 3 feasible" in again.output
 
 
-@pytest.mark.parametrize(("bound", "named"), [
-    ("controller.q_pos=0:10", "--bound 'controller.q_pos=0:10': outside controller.q_pos's"),
-    ("controller.inner.k1=1:2", "controller.inner.k1 is not a gain of this controller"),
-    ("controller.horizon=1:20", "--bound 'controller.horizon=1:20': outside"),
+@pytest.mark.parametrize(("args", "named"), [
+    (["--bound", "controller.q_pos=0:10"],
+     "--bound 'controller.q_pos=0:10': outside controller.q_pos's"),
+    (["--bound", "controller.inner.k1=1:2"],
+     "controller.inner.k1 is not a gain of this controller"),
+    (["--bound", "controller.horizon=1:20"], "--bound 'controller.horizon=1:20': outside"),
+    (["--objective", "energy,peak_current"],
+     "--objective peak_current: an MPC's runs do not measure the drive metrics"),
+    (["--constraint", "copper_loss<=3"],
+     "--constraint copper_loss: an MPC's runs do not measure the drive metrics"),
 ])
-def test_bad_mpc_bound_exits_2_naming_it(short, tmp_path, bound, named):
-    result = CliRunner().invoke(app, [
-        "tune", "mpc", "--scenario", str(short), "--objective", "energy", "--trials", "2",
-        "--bound", bound, "--out", str(tmp_path / "o")])
+def test_bad_mpc_options_exit_2_naming_them(short, tmp_path, args, named):
+    opts = {"--objective": "energy", **dict(zip(args[::2], args[1::2]))}
+    argv = ["tune", "mpc", "--scenario", str(short), "--trials", "2", "--out",
+            str(tmp_path / "o")] + [a for kv in opts.items() for a in kv]
+    result = CliRunner().invoke(app, argv)
     assert result.exit_code == 2, result.output
     assert named in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "o").exists()  # refused before any run
 
 
 def test_compare_thesis_tuned_includes_the_mpc():

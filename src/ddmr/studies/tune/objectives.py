@@ -79,8 +79,7 @@ def _check_drive_metrics(plan: TunePlan, names: Sequence[str], scenario: str) ->
                      if any(part not in names for part in WHEEL_PAIRS.get(n, (n,))))
     if missing:
         raise UserError(f"{', '.join(missing)}: scenario {scenario!r} has no [actuators] or "
-                        f"[limits] to measure it, or runs an MPC, whose runs do not (add them, "
-                        f"or choose another metric)")
+                        f"[limits] to measure it (add them, or choose another metric)")
 
 
 def evaluate(plan: TunePlan, gain_sets: Sequence[dict[str, Any]], *, threads: int | None = None,

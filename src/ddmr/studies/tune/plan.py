@@ -30,6 +30,7 @@ from ddmr.config.registry import controller_config, inner_law, outer_law
 from ddmr.config.schema import Scenario
 from ddmr.errors import ScenarioError, UserError
 from ddmr.sim.batch import ALL_METRICS as METRIC_NAMES  # the drive metrics too
+from ddmr.sim.batch import METRIC_NAMES as BASE_METRICS  # without them
 
 __all__ = ["Param", "Constraint", "RobustSpec", "TunePlan", "AGGREGATES", "make_plan",
            "parse_objectives", "parse_constraint", "parse_robust", "CVAR_ALPHA"]
@@ -252,6 +253,17 @@ def _searched(ctl: Any, search: tuple[str, ...]) -> tuple[dict, dict[str, Param]
     return laws, params
 
 
+def _no_drive_metrics(plan: TunePlan) -> None:
+    """An MPC's runs (the Python loop) record no drive channels: refuse their metrics now,
+    not after a batch of IPOPT runs."""
+    wanted = [(o, "--objective") for o in plan.objectives] + [
+        (c.metric, "--constraint") for c in plan.constraints]
+    for name, option in wanted:
+        if any(part not in BASE_METRICS for part in WHEEL_PAIRS.get(name, (name,))):
+            raise UserError(f"{option} {name}: an MPC's runs do not measure the drive metrics "
+                            f"(docs/mpc.md); choose another metric")
+
+
 def make_plan(controller: str, scenarios: Sequence[Scenario], *, objectives: str,
               constraints: Iterable[str] = (), robust: Iterable[str] = (),
               bounds: Iterable[str] = (), samples: int = 1, seed: int = 0,
@@ -278,6 +290,8 @@ def make_plan(controller: str, scenarios: Sequence[Scenario], *, objectives: str
     plan = TunePlan(controller, runs, tuple(params.values()), parse_objectives(objectives),
                     tuple(parse_constraint(c) for c in constraints),
                     tuple(parse_robust(r) for r in robust), int(samples), int(seed), aggregate)
+    if isinstance(runs[0].controller, MPCController):
+        _no_drive_metrics(plan)
     ends = [{}] if not plan.robust else [{r.key: r.low for r in plan.robust},
                                          {r.key: r.high for r in plan.robust}]
     for sc in runs:
