@@ -133,7 +133,7 @@ def _selection(preset: str | None, controllers: str | None, scenario: list[str] 
     else:
         configs = cmp.realistic_controllers() if realistic else cmp.resolve_controllers(
             cmp.thesis_controllers())
-        # the MPC baseline (docs/mpc.md); --tuned tunes it in the Python loop, one run at a time
+        # the MPC baseline (docs/mpc.md); --tuned tunes it in its Python loop (docs/mpc.md)
         configs.update(cmp.resolve_controllers(["mpc"]))
     scenarios = scenario if scenario else (cmp.realistic_scenarios() if realistic
                                            else cmp.thesis_scenarios())

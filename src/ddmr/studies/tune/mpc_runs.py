@@ -35,10 +35,21 @@ def mpc_jobs(threads: int | None, runs: int) -> int:
     return max(1, min(runs, (cpus or 1) if threads is None else int(threads)))
 
 
+_said: list[bool] = []  # whether this process has said _NOTE (the warnings module's own
+# once-per-location registry is reset by every catch_warnings, which Optuna uses)
+
+
+def _note_once() -> None:
+    if not _said:
+        _said.append(True)
+        warnings.warn(_NOTE, RuntimeWarning, stacklevel=3)
+
+
 def _chunk(scenario: Any, variations: Sequence[Mapping[str, Any]]) -> BatchResult:
+    """Runs of the Python loop, without its warning (``_NOTE`` says it, once)."""
     from ddmr.analysis.mpc_batch import simulate_mpc_batch
 
-    with warnings.catch_warnings():  # the caller has said so once
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         return simulate_mpc_batch(scenario, variations, mode="exact")
 
@@ -58,8 +69,8 @@ def mpc_batch(scenario: Any, variations: Sequence[Mapping[str, Any]], *,
     from ddmr.studies.processes import worker_pool
 
     variations = list(variations)
-    warnings.warn(_NOTE, RuntimeWarning, stacklevel=3)
     jobs = mpc_jobs(threads, len(variations))
+    _note_once()
     if jobs == 1:
         batch = _chunk(scenario, variations)
     else:
