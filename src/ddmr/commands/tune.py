@@ -27,7 +27,7 @@ __all__ = ["register", "tune_command"]
 @exit_on_user_error
 def tune_command(
     controller: Annotated[str, typer.Argument(
-        metavar="CONTROLLER", help="OUTER+INNER or an alias (see `ddmr controllers`).")],
+        metavar="CONTROLLER", help="OUTER+INNER, an alias (see `ddmr controllers`) or mpc.")],
     scenario: Annotated[list[str], typer.Option(
         "--scenario", metavar="S", help="Built-in name or TOML file. Repeatable.")],
     objective: Annotated[str, typer.Option(
