@@ -158,3 +158,16 @@ def test_docs_show_the_contact_geometry_of_each_preset():
         for field, v in entries.items():
             assert f"| {name} | `{field}` | {v.value:g} | {v.unit} | {v.label} | {v.source} |" \
                 in text, (name, field)
+
+
+def test_codegen_of_a_slip_scenario_is_the_rolling_controller():
+    """Slip is the plant's: the generated controller is the same C, but for the names."""
+    import re
+
+    from ddmr.codegen.emit import generate
+
+    def code(name):
+        text = generate(_scenario(name)).files["ddmr_controller.c"]
+        return re.sub(r"ddmr_loop_\w+|scenario [\w-]+", "", text)
+
+    assert code("thesis-circle-slip") == code("thesis-circle")

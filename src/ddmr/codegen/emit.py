@@ -120,7 +120,7 @@ def _step_body(tr: Translator, loop, sizes: dict[str, int], inputs) -> tuple[lis
         tr, loop, constants, Scalar("in->t"), X, result, memory["held"],
         Tup((Scalar("in->i_r"), Scalar("in->i_l"))))
     values = leaves(channels) + extra + sense_channels
-    names = [name for name, _ in loop.CHANNELS]
+    names = [name for name, _ in loop.CHANNELS[:loop.CH_BODY]]  # not the plant's slip channels
     if len(values) != len(names):
         raise CodegenError(f"{len(values)} channels for the loop's {len(names)}")
     out = tr.emit
