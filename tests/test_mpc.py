@@ -110,3 +110,15 @@ def test_bad_values_exit_2_naming_the_field(field, value):
                           capture_output=True, text=True)
     assert proc.returncode == 2, proc.stderr
     assert field in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_the_jit_compiled_solver_gives_the_interpreted_one():
+    """``controller.jit``: the same problem as C through the system compiler; IPOPT takes the
+    same steps, so the closed loop agrees to the solver's tolerance."""
+    base = ["controller.type='mpc'", "sim.t_final=0.3"]
+    vm = simulate(load_scenario("thesis-circle", base))
+    jit = simulate(load_scenario("thesis-circle", base + ["controller.jit=true"]))
+    np.testing.assert_allclose(jit.tau, vm.tau, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(jit.states, vm.states, rtol=0, atol=1e-9)
+    assert np.array_equal(np.isfinite(jit.signal("mpc_solve_time")),
+                          np.isfinite(vm.signal("mpc_solve_time")))

@@ -39,7 +39,8 @@ class MPCController(_Strict):
     weight factor (times the stage weights at the last step); torque_limit [N m] (inf: the
     scenario's limits only); max_iter of IPOPT per solve; rk4_steps per period of the model's
     discretisation (the plant's RK4 with a step of period/rk4_steps); model: the robot it
-    believes in."""
+    believes in; jit: compile the problem's functions with CasADi's JIT through the system C
+    compiler (a few seconds when a run starts; faster solves, docs/mpc.md)."""
 
     type: Literal["mpc"] = "mpc"
     horizon: integer(ge=2, le=MAX_HORIZON) = 10
@@ -53,6 +54,7 @@ class MPCController(_Strict):
     max_iter: integer(ge=1, le=10_000) = 50
     rk4_steps: integer(ge=1, le=100) = 2
     model: RobotParams | None = None
+    jit: bool = False
 
     @field_validator("torque_limit")
     @classmethod

@@ -133,6 +133,9 @@ class MPCSolver:
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.max_iter": int(cfg.max_iter), "ipopt.tol": 1e-8,
                 "ipopt.warm_start_init_point": "yes"}
+        if cfg.jit:  # the functions IPOPT calls as C, compiled once per solver
+            opts.update({"jit": True, "compiler": "shell", "jit_cleanup": True,
+                         "jit_options": {"flags": ["-O2"], "verbose": False}})
         self._solver = ca.nlpsol("mpc", "ipopt", nlp, opts)
 
     def solve(self, z0: np.ndarray, ref: np.ndarray) -> SolveReport:
