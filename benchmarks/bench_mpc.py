@@ -3,7 +3,8 @@ the default 50 ms period, 100 solves per run, at several horizons N, with CasADi
 interpreted (its virtual machine, the default) and compiled by its JIT through the system C
 compiler (``controller.jit = true``). Reports the median and worst solve time and IPOPT's
 iterations per solve, and the largest horizon whose median and whose worst solve fit a 10 ms
-period.
+period. A section of ``benchmarks/run_all.py`` (``--only mpc``), which writes it into
+docs/performance.md.
 
     python benchmarks/bench_mpc.py [--quick]
 """
@@ -41,7 +42,9 @@ def _fits(rows: list[dict], jit: bool, key: str) -> int | None:
     return max(ok) if ok else None
 
 
-def run(horizons=HORIZONS) -> dict:
+def run(repeats: int = 1, quick: bool = False) -> dict:
+    """One run per case (``repeats`` is run_all's and unused: each run is 100 solves)."""
+    horizons = HORIZONS[:2] if quick else HORIZONS
     rows = [_case(n, jit) for n in horizons for jit in (False, True)]
     return {"rows": rows,
             "fits_10ms": {("jit" if jit else "interpreted"): {
@@ -49,8 +52,42 @@ def run(horizons=HORIZONS) -> dict:
                 for jit in (False, True)}}
 
 
+def _ms(x: float) -> str:
+    return f"{1e3 * x:.1f} ms"
+
+
+def render(res: dict) -> list[str]:
+    rows = {(r["horizon"], r["jit"]): r for r in res["rows"]}
+    lines = ["## The MPC's solves", "",
+             "`python benchmarks/bench_mpc.py`: the MPC baseline (docs/mpc.md) on the thesis circle "
+             "for 5 s at its default 50 ms period (100 solves per run), with CasADi's functions "
+             "interpreted (its virtual machine, the default) and compiled (`controller.jit = true`: "
+             "CasADi writes the problem's functions as C and the system compiler builds them when "
+             "the run starts). One run per case; the compile time is the compiled run's wall time "
+             "less its solves.", "",
+             "| horizon N | median solve | worst solve | median, JIT | worst, JIT | IPOPT iterations "
+             "(median) | JIT compile at the start |", "|---|---|---|---|---|---|---|"]
+    for n in sorted({r["horizon"] for r in res["rows"]}):
+        vm, jit = rows[(n, False)], rows[(n, True)]
+        compile_s = jit["run_wall_s"] - jit["solves"] * jit["median_s"]
+        lines.append(f"| {n} | {_ms(vm['median_s'])} | {_ms(vm['worst_s'])} | "
+                     f"{_ms(jit['median_s'])} | {_ms(jit['worst_s'])} | "
+                     f"{vm['median_iterations']:.0f} | {compile_s:.0f} s |")
+    fits = res["fits_10ms"]
+
+    def largest(v):
+        return f"N = {v}" if v is not None else "no horizon measured"
+
+    lines += ["", f"The largest horizon whose solves fit a 10 ms period: interpreted, "
+              f"{largest(fits['interpreted']['median'])} for the median and "
+              f"{largest(fits['interpreted']['worst'])} for the worst; compiled, "
+              f"{largest(fits['jit']['median'])} and {largest(fits['jit']['worst'])}. One control "
+              f"step of the thesis cascade costs 0.5–1.1 µs here (docs/mpc.md).", ""]
+    return lines
+
+
 if __name__ == "__main__":
-    result = run((5, 10) if "--quick" in sys.argv else HORIZONS)
+    result = run(quick="--quick" in sys.argv)
     for r in result["rows"]:
         print(f"N = {r['horizon']:3d} {'jit' if r['jit'] else 'vm ':3s}: median "
               f"{1e3 * r['median_s']:.2f} ms, worst {1e3 * r['worst_s']:.2f} ms, "

@@ -6,7 +6,8 @@ Sections (``--only a,b``): ``single`` (single runs against independent peers, lo
 ``laws`` (fast mode against the exact loop for every controller pairing), ``batch``
 (throughput by size), ``sweep`` (a sweep end to end against the batch kernel), ``startup``
 (cold and warm start, in a fresh virtualenv), ``app`` (the browser app's redraw time, from
-tests/test_app.py in headless Chromium). Each number is a median of the stated timed runs
+tests/test_app.py in headless Chromium), ``mpc`` (the MPC's solve times by horizon, interpreted and
+JIT-compiled). Each number is a median of the stated timed runs
 after a warm-up; ratios are taken in one process (or from child processes timed one after the
 other). ``--quick`` shrinks every case for a smoke test. Raw numbers go to
 ``benchmarks/results.json``; ``--render-only`` rewrites the Markdown from it.
@@ -26,13 +27,14 @@ sys.path.insert(0, str(HERE))
 import bench_app  # noqa: E402
 import bench_batch  # noqa: E402
 import bench_laws  # noqa: E402
+import bench_mpc  # noqa: E402
 import bench_single  # noqa: E402
 import bench_startup  # noqa: E402
 import bench_sweep  # noqa: E402
 from common import machine  # noqa: E402
 
 SECTIONS = {"single": bench_single, "laws": bench_laws, "batch": bench_batch,
-            "sweep": bench_sweep, "startup": bench_startup, "app": bench_app}
+            "sweep": bench_sweep, "startup": bench_startup, "app": bench_app, "mpc": bench_mpc}
 RESULTS = HERE / "results.json"
 
 

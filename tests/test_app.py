@@ -261,9 +261,14 @@ _OBSERVE = """() => {
   window.__redraw = {};
   document.addEventListener('keydown', e => {
     if (e.key === 'Enter') { window.__redraw = {t0: performance.now()}; } }, true);
-  const seen = new MutationObserver(() => { window.__redraw.t1 = performance.now(); });
-  for (const id of ['graph-path', 'graph-errors', 'graph-drive', 'graph-sliding'])
-    seen.observe(document.getElementById(id), {subtree: true, childList: true, attributes: true});
+  // observe the whole page and keep the changes inside a graph: Dash may replace a graph's
+  // element after the first render, and an observer on the old element would see nothing
+  const inGraph = '#graph-path, #graph-errors, #graph-drive, #graph-sliding';
+  const seen = new MutationObserver(records => {
+    if (records.some(r => (r.target.nodeType === 1 ? r.target : r.target.parentElement)
+                            ?.closest(inGraph))) { window.__redraw.t1 = performance.now(); } });
+  seen.observe(document.body, {subtree: true, childList: true, attributes: true,
+                               characterData: true});
 }"""
 
 
@@ -293,8 +298,15 @@ def test_the_redraw_after_a_change_is_measured(page, browser):
         old = page.text_content("#final-a")
         _set(page, ALPHA, value)
         _wait_final(page, "a", old)
-        page.wait_for_function("() => window.__redraw.t1 && performance.now() - window.__redraw.t1"
-                               " > 250 && window.__redraw.t1 > window.__redraw.t0")
+        # polled on a timer, not on animation frames: headless Chromium may stop those for a
+        # page it deems idle, and the wait then never re-checks (t0, t1 are the page's own clock)
+        try:
+            page.wait_for_function("() => window.__redraw.t1 && performance.now() - "
+                                   "window.__redraw.t1 > 250 && window.__redraw.t1 > "
+                                   "window.__redraw.t0", polling=50, timeout=30_000)
+        except Exception:
+            state = page.evaluate("() => [window.__redraw, performance.now()]")
+            raise AssertionError(f"no quiet redraw after alpha = {value}: {state}") from None
         redraw = page.evaluate("() => window.__redraw")
         times.append((redraw["t1"] - redraw["t0"]) / 1000.0)
     median = statistics.median(times)
