@@ -34,6 +34,9 @@ def _gaps(tau_r, tau_l, solref):
         turn = (engine[2] - pose[2] + math.pi) % (2.0 * math.pi) - math.pi
         return float(np.hypot(*(engine[:2] - pose[:2]))), abs(turn)
 
+    # docs/traction.md's table: pytest tests/test_mujoco.py -s -n 0
+    print(f"\n{tau_r}/{tau_l} N m, solref {solref} s: engine - ideal {gap(ideal)}, "
+          f"engine - slip {gap(slip)} [m, rad]")
     return ideal, gap(ideal), gap(slip)
 
 
@@ -86,4 +89,7 @@ def test_closed_loop_run_is_closer_to_the_slip_model():
     w_engine, w_slip = engine_w[late].mean(), slip.signal("w")[late].mean()
     assert w_engine < -1e-3 and abs(w_slip - w_engine) < 0.5 * abs(w_engine)
     wheels = [X[late, 5].mean() for X in (engine, slip.states, ideal.states)]
+    print(f"\nclosed loop: apart {apart(slip.states).max():.3g} (slip), "
+          f"{apart(ideal.states).max():.3g} (ideal) m; final {final} m; late w "
+          f"{w_engine:.4g}, {w_slip:.4g} m/s; late right wheel {wheels} rad/s")  # docs
     assert abs(wheels[1] - wheels[0]) < 0.25 * abs(wheels[2] - wheels[0])

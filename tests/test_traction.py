@@ -29,6 +29,7 @@ def _gap(k: float, substeps: int, n: int = 5000) -> float:
 def test_converges_to_rolling_at_first_order_in_the_stiffness():
     gaps = [_gap(k, s) for k, s in ((50.0, 1), (200.0, 1), (800.0, 4), (3200.0, 16))]
     orders = [math.log(a / b) / math.log(4.0) for a, b in zip(gaps, gaps[1:])]
+    print(f"\nopen loop, end gap to rolling [m]: {gaps}, orders {orders}")  # docs/traction.md
     assert gaps[0] == pytest.approx(0.02903, rel=1e-3)  # 5 s turning, 0.6/0.4 N m
     assert all(abs(p - 1.0) < 0.01 for p in orders), orders
     assert gaps[-1] < 5e-4

@@ -59,9 +59,10 @@ def _final_gap(k: float, substeps: int) -> float:
 
 def test_closed_loop_converges_to_rolling_as_the_stiffness_grows():
     """The thesis cascade on the Waffle Pi's circle (motors, limits): the end-position gap to
-    the no-slip run falls as 1/k (measured orders 1.00, 1.00)."""
-    gaps = [_final_gap(k, s) for k, s in ((50.0, 1), (200.0, 1), (800.0, 4))]
+    the no-slip run falls as 1/k (measured orders 1.00, 1.02, 1.06)."""
+    gaps = [_final_gap(k, s) for k, s in ((50.0, 1), (200.0, 1), (800.0, 4), (3200.0, 16))]
     orders = [math.log(a / b) / math.log(4.0) for a, b in zip(gaps, gaps[1:])]
+    print(f"\nclosed loop, end gap to rolling [m]: {gaps}, orders {orders}")  # docs
     assert gaps[0] > 1e-5
     assert all(abs(p - 1.0) < 0.1 for p in orders), (gaps, orders)
 

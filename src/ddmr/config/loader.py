@@ -7,6 +7,7 @@ the field, the TOML line, the missing file or the unknown built-in, or the input
 
 from __future__ import annotations
 
+import math
 import sys
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -27,7 +28,7 @@ from ddmr.errors import ScenarioError, shown
 __all__ = ["builtin_names", "builtin_description", "load_scenario", "load_scenario_text",
            "parse_override", "parse_literal", "apply_overrides", "scenario_to_toml",
            "scenario_to_dict", "set_dotted", "deep_copy", "describe_validation_error",
-           "override_list", "override_scenario"]
+           "override_list", "override_scenario", "with_controller"]
 
 
 def _builtin_dir():
@@ -251,6 +252,22 @@ def _part(text: str) -> str:
 def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
     """The fully resolved scenario as plain data (None fields left out)."""
     return scenario.model_dump(mode="python", exclude_none=True)
+
+
+def with_controller(scenario: Scenario, controller: Any) -> Scenario:
+    """``scenario`` with its ``[controller]`` replaced by ``controller``, keeping the scenario's
+    ``torque_limit`` (when finite) and ``model`` (when set)."""
+    old = scenario.controller
+    update: dict[str, Any] = {}
+    limit = getattr(old, "torque_limit", math.inf)
+    if math.isfinite(limit) and "torque_limit" in type(controller).model_fields:
+        update["torque_limit"] = limit
+    if getattr(old, "model", None) is not None and "model" in type(controller).model_fields:
+        update["model"] = old.model
+    ctrl = controller.model_copy(update=update) if update else controller
+    data = scenario_to_dict(scenario)
+    data["controller"] = ctrl.model_dump(mode="python", exclude_none=True)
+    return Scenario.model_validate(data)
 
 
 def scenario_to_toml(scenario: Scenario) -> str:

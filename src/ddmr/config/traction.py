@@ -20,7 +20,8 @@ from ddmr.config.numbers import (MAX_TOTAL_SUBSTEPS, POSITION_LIMIT, StrictModel
 from ddmr.config.params import RobotParams
 from ddmr.errors import ScenarioError
 
-__all__ = ["Traction", "traction_vector", "parse_traction", "check_traction", "STANDARD_GRAVITY"]
+__all__ = ["Traction", "traction_vector", "parse_traction", "check_traction", "plant_substeps",
+           "STANDARD_GRAVITY"]
 
 STANDARD_GRAVITY = 9.80665  # [m/s²]
 STIFFNESS_LIMIT = 1e9  # [s/m]
@@ -30,7 +31,8 @@ class Traction(_Strict):
     """mu: friction coefficient (> 0); stiffness_long, stiffness_lat [s/m]: the force per unit
     load per unit slip velocity, forward and sideways (> 0); caster_x [m]: the caster's contact
     point ahead of the axle centre (negative: behind it), on the side of the centre of mass
-    (offset m_c a/m) and beyond it, so that the wheels and the caster each carry a share; com_height [m]: the centre of mass above the ground (≥ 0: 0 means no load transfer);
+    (offset m_c a/m) and beyond it, so that the wheels and the caster each carry a share;
+    com_height [m]: the centre of mass above the ground (≥ 0: 0 means no load transfer);
     substeps: RK4 steps of the contact per plant step of the ideal model (≥ 1); mu_left: the
     left wheel's friction coefficient on a split-μ floor (the two wheels on different surfaces;
     default: mu)."""
@@ -66,19 +68,26 @@ def parse_traction(data: dict[str, Any], robot: RobotParams | None = None,
 
 
 def check_traction(table: Traction, robot: RobotParams, sim: Any = None) -> None:
-    """ValueError naming ``traction.caster_x`` when the caster would carry no load (it must lie
-    ahead of the centre of mass), or ``traction.substeps`` when the contact's RK4 steps over
-    the run (``sim``: its ``SimSettings``) exceed ``MAX_TOTAL_SUBSTEPS``."""
+    """ValueError naming ``traction.caster_x`` when the caster would not share the weight with
+    the wheels (it must lie on the centre of mass's side of the axle and beyond it), or
+    ``traction.substeps`` when the contact's RK4 steps over the run (``sim``: its
+    ``SimSettings``) exceed ``MAX_TOTAL_SUBSTEPS``."""
     offset = robot.m_c * robot.a / (robot.m_c + 2.0 * robot.m_w)
     x_k = table.caster_x
     if not (x_k != 0.0 and 0.0 <= offset / x_k < 1.0):
         raise ValueError(f"traction.caster_x: the caster must lie on the centre of mass's side "
                          f"of the axle and beyond it (the centre of mass is {offset:g} m from "
                          f"the axle, + ahead), got {x_k:g} m")
-    if sim is not None and sim.n_steps * sim.substeps * table.substeps > MAX_TOTAL_SUBSTEPS:
+    if sim is not None and sim.n_steps * plant_substeps(sim, table) > MAX_TOTAL_SUBSTEPS:
         raise ValueError(f"traction.substeps: {table.substeps} contact steps per plant step "
-                         f"give {sim.n_steps * sim.substeps * table.substeps:.3g} RK4 steps "
+                         f"give {sim.n_steps * plant_substeps(sim, table):.3g} RK4 steps "
                          f"over the run (at most {MAX_TOTAL_SUBSTEPS:.0e}): lower it")
+
+
+def plant_substeps(sim: Any, table: Traction | None) -> int:
+    """RK4 steps of the plant per control period: ``sim.substeps``, times the contact's
+    ``substeps`` when the wheels may slip (``table`` not None)."""
+    return int(sim.substeps) * (1 if table is None else int(table.substeps))
 
 
 def traction_vector(table: Traction, g: float = STANDARD_GRAVITY) -> np.ndarray:

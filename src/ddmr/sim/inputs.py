@@ -21,7 +21,7 @@ from ddmr.config.laws import kernel_gains
 from ddmr.config.params import RobotParams
 from ddmr.config.saturation import limits_vector
 from ddmr.config.sensing import ESTIMATORS, fix_lag, sensing_vector
-from ddmr.config.traction import traction_vector
+from ddmr.config.traction import plant_substeps, traction_vector
 from ddmr.config.schema import CascadeController, OpenLoopController, Scenario
 from ddmr.errors import ScenarioError
 from ddmr.kernel import assemble
@@ -181,8 +181,8 @@ def build_inputs(scenario: Scenario, seed: int | np.random.SeedSequence | None =
     robot, model = scenario.robot, scenario.controller_model
     act = scenario.actuators
     sim = scenario.sim
-    traction = scenario.traction  # its contact takes traction.substeps RK4 steps per plant step
-    substeps = int(sim.substeps) * (1 if traction is None else traction.substeps)
+    traction = scenario.traction
+    substeps = plant_substeps(sim, traction)
     if act is not None:  # the rotor's inertia, reflected through the gearbox, spins with the wheel
         cascade = np.concatenate([cascade, motor_vector(act, sim.control_period, substeps)])
         robot, model = with_rotor(robot, act), with_rotor(model, act)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ddmr.config.actuators import motor_vector
 from ddmr.config.schema import Scenario
-from ddmr.config.traction import traction_vector
+from ddmr.config.traction import plant_substeps, traction_vector
 from ddmr.kernel.actuators import DRIVE_CHANNELS, drive_sample
 from ddmr.kernel.checks import first_bad, signal_value
 from ddmr.kernel.disturbances import external_torque, matched_term
@@ -67,7 +67,7 @@ def simulate_mpc(scenario: Scenario, seed=None) -> SimResult:
     ``SeedSequence`` in place of the scenario's, for the external torque)."""
     sim, act, ctrl = scenario.sim, scenario.actuators, scenario.controller
     T, n_steps, tr = sim.control_period, sim.n_steps, scenario.traction
-    substeps = sim.substeps * (1 if tr is None else tr.substeps)
+    substeps = plant_substeps(sim, tr)
     every = int(round(ctrl.period / T))  # a whole multiple: the scenario checked it
     plant = with_rotor(scenario.robot, act)
     model = with_rotor(scenario.controller_model, act)

@@ -8,12 +8,12 @@ state, disturbance, timing, seed) stays as the scenario has it.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from ddmr.config import builtin_names, load_scenario, scenario_to_dict
+from ddmr.config.loader import with_controller  # noqa: F401 - compare's API
 from ddmr.config.schema import (CircleReference, FigureEightReference, LineReference,
                                 Scenario)
 from ddmr.errors import UserError
@@ -88,22 +88,6 @@ def interface(controller: str) -> str:
     """"velocity" for a PI velocity loop (``OUTER+pid``, ``OUTER+velocity-servo``), else
     "torque"."""
     return "velocity" if controller.endswith(("+pid", "+velocity-servo")) else "torque"
-
-
-def with_controller(scenario: Scenario, controller: Any) -> Scenario:
-    """``scenario`` with its ``[controller]`` replaced by ``controller``, keeping the scenario's
-    ``torque_limit`` (when finite) and ``model`` (when set)."""
-    old = scenario.controller
-    update: dict[str, Any] = {}
-    limit = getattr(old, "torque_limit", math.inf)
-    if math.isfinite(limit) and "torque_limit" in type(controller).model_fields:
-        update["torque_limit"] = limit
-    if getattr(old, "model", None) is not None and "model" in type(controller).model_fields:
-        update["model"] = old.model
-    ctrl = controller.model_copy(update=update) if update else controller
-    data = scenario_to_dict(scenario)
-    data["controller"] = ctrl.model_dump(mode="python", exclude_none=True)
-    return Scenario.model_validate(data)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -5,13 +5,13 @@ the same run on rolling wheels."""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from ddmr.analysis.metrics import compute_metrics
 from ddmr.config import load_scenario
+from ddmr.config.loader import with_controller
 from ddmr.config.registry import controller_config
 from ddmr.config.robot_scenarios import SLIP_KINDS, SLIP_PRESETS, scenario_name
 from ddmr.sim.simulate import simulate
@@ -39,16 +39,6 @@ def _controller(name: str):
     return controller_config(name)
 
 
-def _with(scenario, name: str):
-    """``scenario`` with controller ``name``, keeping its torque limit (the preset's stall
-    torque), as ``ddmr compare`` does."""
-    ctrl = _controller(name)
-    limit = scenario.controller.torque_limit
-    if math.isfinite(limit):
-        ctrl = ctrl.model_copy(update={"torque_limit": limit})
-    return scenario.with_overrides([], controller=ctrl)
-
-
 def slip_rows() -> list[dict[str, Any]]:
     """One row per slip scenario × controller: the metrics of ``SLIP_COLUMNS`` (None where
     undefined) and whether the run diverged."""
@@ -56,7 +46,7 @@ def slip_rows() -> list[dict[str, Any]]:
     for name in slip_scenarios():
         base = load_scenario(name)
         for ctrl in SLIP_CONTROLLERS:
-            slipping = _with(base, ctrl)
+            slipping = with_controller(base, _controller(ctrl))  # as ddmr compare does
             result = simulate(slipping)
             rolling = compute_metrics(simulate(slipping.with_overrides([], traction=None),
                                                record=None))
